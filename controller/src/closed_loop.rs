@@ -1,0 +1,376 @@
+//! The one discrete loop of MODEL.md §7, shared by every runtime.
+//!
+//! At each sample t_k = k·h: (1) the plant's state is measured; (2) the observer advances its
+//! estimates to t_k; (3) the control law computes the command; (4) the plant integrates over
+//! [t_k, t_k + h] with the command held. The pieces are exposed separately
+//! ([`ControllerStack`] for steps 2–3, [`PlantStack`] for 1 and 4, [`assemble_sample`] for the
+//! log) so that an FMU or a separate process calls exactly the same code in the same order.
+
+use crate::law::{ControlLaw, ControllerKind, LawState};
+use crate::observer::{Observer, ObserverState};
+use crate::reference::ReferenceConfig;
+use crate::sample::Sample;
+use crate::scenario::Scenario;
+use crate::signals::{Command, Estimates, LawDiagnostics, Measurement, ReferenceSample};
+use amsim_plant::dynamics::thrust_x;
+use amsim_plant::{Plant, State};
+
+/// A run whose state became non-finite.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("diverged at t = {t} s: {channel} became non-finite (sample {k})")]
+pub struct Divergence {
+    /// Time of the sample at which the non-finite value was seen, s.
+    pub t: f64,
+    /// Sample index.
+    pub k: u64,
+    /// Which channel (state component or command) was non-finite first.
+    pub channel: &'static str,
+}
+
+/// Observer and control law: what runs on the flight computer (steps 2–3).
+#[derive(Debug, Clone)]
+pub struct ControllerStack {
+    /// The observers.
+    pub observer: Observer,
+    /// The control law.
+    pub law: ControlLaw,
+    /// References.
+    pub reference: ReferenceConfig,
+}
+
+/// Everything the controller side produced at one sample.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ControllerOutput {
+    /// References used.
+    pub reference: ReferenceSample,
+    /// Observer estimates at t_k.
+    pub estimates: Estimates,
+    /// The command to hold over [t_k, t_k + h].
+    pub command: Command,
+    /// Law diagnostics.
+    pub diagnostics: LawDiagnostics,
+}
+
+impl ControllerStack {
+    /// The controller side of `scenario` with law `kind`.
+    pub fn new(scenario: &Scenario, kind: ControllerKind) -> Self {
+        let h = scenario.simulation.h;
+        Self {
+            observer: Observer::new(&scenario.observer, scenario.options.eso_input, scenario.plant, h),
+            law: ControlLaw::new(kind, scenario.plant, &scenario.gains(), &scenario.options, h),
+            reference: scenario.reference,
+        }
+    }
+
+    /// Steps 2–3 for measurement `meas`, given the command `applied` held over the previous
+    /// interval (ignored at the first sample).
+    #[inline]
+    pub fn sample(&mut self, meas: &Measurement, applied: &Command) -> ControllerOutput {
+        let estimates = self.observer.update(meas, applied);
+        let reference = self.reference.at(meas.t);
+        let (command, diagnostics) = self.law.compute(meas, &estimates, &reference);
+        ControllerOutput {
+            reference,
+            estimates,
+            command,
+            diagnostics,
+        }
+    }
+
+    /// Snapshot of the controller's internal state.
+    pub fn snapshot(&self) -> (ObserverState, LawState) {
+        (self.observer.snapshot(), self.law.snapshot())
+    }
+
+    /// Restore a snapshot.
+    pub fn restore(&mut self, s: &(ObserverState, LawState)) {
+        self.observer.restore(&s.0);
+        self.law.restore(&s.1);
+    }
+}
+
+/// The plant side (steps 1 and 4) with the truth it logs.
+#[derive(Debug, Clone)]
+pub struct PlantStack {
+    /// The plant.
+    pub plant: Plant,
+    /// Sample period h, s.
+    pub h: f64,
+}
+
+/// True disturbances at one sample (what the observers try to estimate).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Truth {
+    /// D/m of x, y, z, m/s².
+    pub d_m: [f64; 3],
+    /// Lumped attitude disturbance of φ, θ, ψ, rad/s².
+    pub l: [f64; 3],
+}
+
+impl PlantStack {
+    /// The plant of `scenario` at its initial state.
+    pub fn new(scenario: &Scenario) -> Self {
+        Self {
+            plant: Plant::new(
+                scenario.plant,
+                &scenario.disturbance,
+                scenario.initial.state(),
+                scenario.simulation.substeps,
+            ),
+            h: scenario.simulation.h,
+        }
+    }
+
+    /// Sample time of index `k`: t_k = k·h (never accumulated, so every runtime agrees).
+    #[inline]
+    pub fn time(&self, k: u64) -> f64 {
+        k as f64 * self.h
+    }
+
+    /// Step 1: the measurement at sample `k`.
+    #[inline]
+    pub fn measure(&self, k: u64) -> Measurement {
+        Measurement {
+            t: self.time(k),
+            state: *self.plant.state(),
+        }
+    }
+
+    /// The true disturbances at sample `k` (for the log).
+    #[inline]
+    pub fn truth(&mut self, k: u64) -> Truth {
+        let t = self.time(k);
+        let d = self.plant.disturbance_at(t);
+        Truth {
+            d_m: [d[0], d[1], d[2]],
+            l: self.plant.lumped_attitude(t),
+        }
+    }
+
+    /// Step 4: integrate over [t_k, t_k + h] with `cmd` held. Fails if the command or the new
+    /// state is not finite.
+    #[inline]
+    pub fn advance(&mut self, k: u64, cmd: &Command) -> Result<(), Divergence> {
+        let t = self.time(k);
+        const INPUTS: [&str; 4] = ["U1", "U2", "U3", "U4"];
+        if let Some(i) = cmd.u.iter().position(|v| !v.is_finite()) {
+            return Err(Divergence { t, k, channel: INPUTS[i] });
+        }
+        self.plant.advance(t, self.h, &cmd.u);
+        match self.plant.state().first_non_finite() {
+            Some(channel) => Err(Divergence {
+                t: self.time(k + 1),
+                k: k + 1,
+                channel,
+            }),
+            None => Ok(()),
+        }
+    }
+}
+
+/// The logged row of one sample.
+#[inline]
+pub fn assemble_sample(params: &amsim_plant::PlantParams, meas: &Measurement, truth: &Truth, out: &ControllerOutput) -> Sample {
+    let s: &State = &meas.state;
+    let x = &s.0;
+    let c = &out.command;
+    let d = &out.diagnostics;
+    Sample {
+        t: meas.t,
+        x: x[0],
+        y: x[1],
+        z: x[2],
+        phi: x[3],
+        theta: x[4],
+        psi: x[5],
+        vx: x[6],
+        vy: x[7],
+        vz: x[8],
+        p: x[9],
+        q: x[10],
+        r: x[11],
+        U1: c.u[0],
+        U2: c.u[1],
+        U3: c.u[2],
+        U4: c.u[3],
+        ux_cmd: c.virt[0],
+        uy_cmd: c.virt[1],
+        uz_cmd: c.virt[2],
+        phi_d: d.phi_d,
+        theta_d: d.theta_d,
+        F: params.m * params.g * x[4].tan(),
+        F_d: out.reference.force,
+        Fx_thrust: thrust_x(c.u[0], s.angles()),
+        Dx_m: truth.d_m[0],
+        Dy_m: truth.d_m[1],
+        Dz_m: truth.d_m[2],
+        Dhat_x_m: out.estimates.d_m[0],
+        Dhat_y_m: out.estimates.d_m[1],
+        Dhat_z_m: out.estimates.d_m[2],
+        L_phi: truth.l[0],
+        L_theta: truth.l[1],
+        L_psi: truth.l[2],
+        Lhat_phi: out.estimates.l[0],
+        Lhat_theta: out.estimates.l[1],
+        Lhat_psi: out.estimates.l[2],
+        s_x: d.s[0],
+        s_y: d.s[1],
+        s_z: d.s[2],
+        s_phi: d.s[3],
+        s_theta: d.s[4],
+        s_psi: d.s[5],
+    }
+}
+
+/// The in-process closed loop: plant and controller in one object.
+#[derive(Debug, Clone)]
+pub struct ClosedLoop {
+    /// Plant side.
+    pub plant: PlantStack,
+    /// Controller side.
+    pub controller: ControllerStack,
+    applied: Command,
+    k: u64,
+    intervals: u64,
+}
+
+impl ClosedLoop {
+    /// The loop of `scenario` with law `kind`, at sample 0.
+    pub fn new(scenario: &Scenario, kind: ControllerKind) -> Self {
+        Self {
+            plant: PlantStack::new(scenario),
+            controller: ControllerStack::new(scenario, kind),
+            applied: Command::default(),
+            k: 0,
+            intervals: scenario.intervals(),
+        }
+    }
+
+    /// Rows a complete run logs (N + 1: t_0 … t_N).
+    pub fn rows(&self) -> u64 {
+        self.intervals + 1
+    }
+
+    /// Index of the next sample.
+    pub fn k(&self) -> u64 {
+        self.k
+    }
+
+    /// One sample without logging: measure, observe, control, integrate. Returns `Ok(false)`
+    /// once every sample has been computed.
+    #[inline]
+    pub fn step(&mut self) -> Result<bool, Divergence> {
+        if self.k > self.intervals {
+            return Ok(false);
+        }
+        let k = self.k;
+        let meas = self.plant.measure(k);
+        let out = self.controller.sample(&meas, &self.applied);
+        self.finish(k, &out)?;
+        Ok(true)
+    }
+
+    /// One sample, returning its log row (`None` once the run is complete). On divergence the
+    /// row of the failing sample is lost only if the command itself was not finite.
+    #[inline]
+    pub fn step_logged(&mut self) -> Result<Option<Sample>, (Option<Sample>, Divergence)> {
+        if self.k > self.intervals {
+            return Ok(None);
+        }
+        let k = self.k;
+        let meas = self.plant.measure(k);
+        let truth = self.plant.truth(k);
+        let out = self.controller.sample(&meas, &self.applied);
+        let row = assemble_sample(self.plant.plant.params(), &meas, &truth, &out);
+        match self.finish(k, &out) {
+            Ok(()) => Ok(Some(row)),
+            Err(e) => Err((Some(row), e)),
+        }
+    }
+
+    #[inline]
+    fn finish(&mut self, k: u64, out: &ControllerOutput) -> Result<(), Divergence> {
+        if k < self.intervals {
+            self.plant.advance(k, &out.command)?;
+        } else if let Some(i) = out.command.u.iter().position(|v| !v.is_finite()) {
+            return Err(Divergence {
+                t: self.plant.time(k),
+                k,
+                channel: ["U1", "U2", "U3", "U4"][i],
+            });
+        }
+        self.applied = out.command;
+        self.k = k + 1;
+        Ok(())
+    }
+
+    /// Run to the end, collecting every row. On divergence, returns the rows so far with the
+    /// error.
+    pub fn run(&mut self) -> RunLog {
+        let mut rows = Vec::with_capacity((self.rows() - self.k) as usize);
+        loop {
+            match self.step_logged() {
+                Ok(Some(r)) => rows.push(r),
+                Ok(None) => break,
+                Err((r, e)) => {
+                    rows.extend(r);
+                    return RunLog {
+                        rows,
+                        divergence: Some(e),
+                        tilt_guard_hits: self.controller.law.snapshot().tilt_guard_hits,
+                    };
+                }
+            }
+        }
+        RunLog {
+            rows,
+            divergence: None,
+            tilt_guard_hits: self.controller.law.snapshot().tilt_guard_hits,
+        }
+    }
+}
+
+/// The outcome of a run.
+#[derive(Debug, Clone)]
+pub struct RunLog {
+    /// Logged rows, one per sample.
+    pub rows: Vec<Sample>,
+    /// Set if the run stopped early.
+    pub divergence: Option<Divergence>,
+    /// How many samples hit the `cφ cθ` guard.
+    pub tilt_guard_hits: u64,
+}
+
+/// Run `scenario` with `kind` to the end (or to divergence).
+pub fn simulate(scenario: &Scenario, kind: ControllerKind) -> RunLog {
+    ClosedLoop::new(scenario, kind).run()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn logged_and_unlogged_steps_follow_the_same_trajectory() {
+        let mut sc = Scenario::paper();
+        sc.simulation.duration = 1.0;
+        let mut a = ClosedLoop::new(&sc, ControllerKind::Cngftsm);
+        let mut b = a.clone();
+        while a.step().unwrap() {}
+        while b.step_logged().unwrap().is_some() {}
+        assert_eq!(a.plant.plant.state(), b.plant.plant.state());
+        assert_eq!(a.k(), 1001);
+    }
+
+    #[test]
+    fn a_flipping_run_reports_divergence_with_time_and_channel() {
+        let mut sc = Scenario::paper();
+        sc.simulation.duration = 5.0;
+        sc.plant.ix = 1e-300; // absurd inertia: the attitude blows up at once
+        let log = simulate(&sc, ControllerKind::Cngftsm);
+        let d = log.divergence.expect("diverges");
+        assert!(d.t <= 5.0);
+        assert!(!log.rows.is_empty());
+        assert!(d.to_string().contains("non-finite"), "{d}");
+    }
+}

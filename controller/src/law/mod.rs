@@ -1,0 +1,279 @@
+//! The five control laws (MODEL.md §5, §6) behind one common structure.
+//!
+//! Every law computes per-channel brackets `v`; they share the virtual inputs, the thrust
+//! `U1 = m u_z / (cφ cθ)`, the desired-angle inversion and the torque map (eq. 25):
+//!
+//! - **CNGFTSM**: NGFTSM brackets, ESO estimates compensated.
+//! - **GFTSM**: the same brackets, no estimates (D̂ ≡ 0, L̂ ≡ 0).
+//! - **CNSM**: ESO + nonsingular terminal sliding mode in the position loop, the CNGFTSM
+//!   attitude law.
+//! - **CPID**: ESO + PID. Its sliding variables are reported as 0.
+//! - **IBC**: integral backstepping, no ESO; the known gyroscopic term replaces L̂. Its sliding
+//!   variables report the backstepping error e2.
+//!
+//! Integrators (CPID, IBC) are advanced after the command is computed, `I_{k+1} = I_k + h e_k`;
+//! the x channel's integrator is frozen in force mode.
+
+pub mod inversion;
+pub mod surface;
+
+use crate::gains::AllGains;
+use crate::options::{DesiredRate, Options, U4Scaling};
+use crate::signals::{Command, Estimates, LawDiagnostics, Measurement, ReferenceSample};
+use amsim_plant::PlantParams;
+use inversion::{desired_angles, force_pitch, force_pitch_rate};
+use serde::{Deserialize, Serialize};
+use surface::{ibc, pid, Cnsm, Ngftsm};
+
+/// Which control law.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ControllerKind {
+    /// Composite nonsingular global fast terminal sliding mode + ESO (the paper's law).
+    Cngftsm,
+    /// Nonsingular global fast terminal sliding mode without observer.
+    Gftsm,
+    /// Composite nonsingular (terminal) sliding mode + ESO.
+    Cnsm,
+    /// Composite PID + ESO.
+    Cpid,
+    /// Integral backstepping.
+    Ibc,
+}
+
+impl ControllerKind {
+    /// All five, in the paper's order.
+    pub const ALL: [Self; 5] = [Self::Cngftsm, Self::Gftsm, Self::Cnsm, Self::Cpid, Self::Ibc];
+
+    /// Lower-case name (CLI value, CSV file stem).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Cngftsm => "cngftsm",
+            Self::Gftsm => "gftsm",
+            Self::Cnsm => "cnsm",
+            Self::Cpid => "cpid",
+            Self::Ibc => "ibc",
+        }
+    }
+
+    /// Upper-case label as the paper writes it.
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::Cngftsm => "CNGFTSM",
+            Self::Gftsm => "GFTSM",
+            Self::Cnsm => "CNSM",
+            Self::Cpid => "CPID",
+            Self::Ibc => "IBC",
+        }
+    }
+
+    /// Whether the law compensates the ESO estimates.
+    pub fn uses_observer(self) -> bool {
+        matches!(self, Self::Cngftsm | Self::Cnsm | Self::Cpid)
+    }
+
+    /// Parse a lower- or upper-case name.
+    pub fn from_name(s: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|k| k.name().eq_ignore_ascii_case(s))
+    }
+}
+
+impl std::fmt::Display for ControllerKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Lower bound of `cφ cθ` in `U1 = m u_z / (cφ cθ)` (MODEL.md §5 guard).
+pub const TILT_GUARD: f64 = 1e-3;
+
+/// The law's internal state (integrators, rate filters, counters), for snapshots.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct LawState {
+    /// ∫e of the x, y, z, φ, θ, ψ channels (CPID, IBC).
+    pub integral: [f64; 6],
+    /// Previous desired angles `[φ_d, θ_d, ψ_d]` (rate filter input).
+    pub prev_desired: [f64; 3],
+    /// Filtered desired-angle rates.
+    pub desired_rate: [f64; 3],
+    /// Whether a sample has been computed (the rate filter starts without a kick).
+    pub started: bool,
+    /// How many samples hit the `cφ cθ` guard.
+    pub tilt_guard_hits: u64,
+}
+
+#[derive(Debug, Clone, Copy)]
+enum PositionLaw {
+    Ngftsm(Ngftsm),
+    Cnsm(Cnsm),
+    Pid,
+    Ibc,
+}
+
+/// A control law instance: gains, options, controller model and state.
+#[derive(Debug, Clone)]
+pub struct ControlLaw {
+    kind: ControllerKind,
+    model: PlantParams,
+    gains: AllGains,
+    options: Options,
+    h: f64,
+    position: PositionLaw,
+    attitude_smc: Ngftsm,
+    state: LawState,
+}
+
+impl ControlLaw {
+    /// A law of `kind` with controller model `model`, sample period `h`.
+    pub fn new(kind: ControllerKind, model: PlantParams, gains: &AllGains, options: &Options, h: f64) -> Self {
+        let sw = options.switching;
+        let der = options.surface_derivative;
+        let pos_smc = Ngftsm::new(gains.cngftsm.position, sw, der);
+        let position = match kind {
+            ControllerKind::Cngftsm | ControllerKind::Gftsm => PositionLaw::Ngftsm(pos_smc),
+            ControllerKind::Cnsm => PositionLaw::Cnsm(Cnsm::new(gains.cnsm, gains.cngftsm.position, sw)),
+            ControllerKind::Cpid => PositionLaw::Pid,
+            ControllerKind::Ibc => PositionLaw::Ibc,
+        };
+        Self {
+            kind,
+            model,
+            gains: *gains,
+            options: *options,
+            h,
+            position,
+            attitude_smc: Ngftsm::new(gains.cngftsm.attitude, sw, der),
+            state: LawState::default(),
+        }
+    }
+
+    /// Which law this is.
+    pub fn kind(&self) -> ControllerKind {
+        self.kind
+    }
+
+    /// Snapshot of the internal state.
+    pub fn snapshot(&self) -> LawState {
+        self.state
+    }
+
+    /// Restore a snapshot.
+    pub fn restore(&mut self, s: &LawState) {
+        self.state = *s;
+    }
+
+    #[inline]
+    fn position_bracket(&self, i: usize, e: f64, de: f64) -> (f64, f64) {
+        match &self.position {
+            PositionLaw::Ngftsm(l) => l.bracket(e, de),
+            PositionLaw::Cnsm(l) => l.bracket(e, de),
+            PositionLaw::Pid => pid(&self.gains.cpid.position, e, de, self.state.integral[i]),
+            PositionLaw::Ibc => ibc(&self.gains.ibc.position, e, de, self.state.integral[i]),
+        }
+    }
+
+    #[inline]
+    fn attitude_bracket(&self, j: usize, e: f64, de: f64) -> (f64, f64) {
+        match self.kind {
+            ControllerKind::Cpid => pid(&self.gains.cpid.attitude, e, de, self.state.integral[3 + j]),
+            ControllerKind::Ibc => ibc(&self.gains.ibc.attitude, e, de, self.state.integral[3 + j]),
+            _ => self.attitude_smc.bracket(e, de),
+        }
+    }
+
+    /// The command for measurement `meas`, estimates `est` and references `r`.
+    pub fn compute(&mut self, meas: &Measurement, est: &Estimates, r: &ReferenceSample) -> (Command, LawDiagnostics) {
+        let m = self.model;
+        let st = &meas.state;
+        let pos = st.position();
+        let vel = st.velocity();
+        let ang = st.angles();
+        let rates = st.rates();
+        let (d_m, l_hat) = if self.kind.uses_observer() {
+            (est.d_m, est.l)
+        } else if self.kind == ControllerKind::Ibc {
+            ([0.0; 3], m.gyroscopic(rates))
+        } else {
+            ([0.0; 3], [0.0; 3])
+        };
+
+        // Position loop.
+        let e_pos = [pos[0] - r.pos[0], pos[1] - r.pos[1], pos[2] - r.pos[2]];
+        let mut s = [0.0; 6];
+        let mut virt = [0.0; 3];
+        let drag = m.kt / m.m;
+        for i in 0..3 {
+            if i == 0 && r.force_mode {
+                continue;
+            }
+            let (v, si) = self.position_bracket(i, e_pos[i], vel[i]);
+            s[i] = si;
+            let gravity = if i == 2 { m.g } else { 0.0 };
+            virt[i] = drag * vel[i] + gravity - (d_m[i] + v);
+        }
+        let tilt = ang[0].cos() * ang[1].cos();
+        let tilt = if tilt < TILT_GUARD {
+            self.state.tilt_guard_hits += 1;
+            TILT_GUARD
+        } else {
+            tilt
+        };
+        let u1 = m.m * virt[2] / tilt;
+        let force_theta = r.force_mode.then(|| force_pitch(r.force, m.m, m.g));
+        let (phi_d, theta_d) = desired_angles(self.options.angle_inversion, m.m, u1, virt, force_theta);
+        if r.force_mode {
+            virt[0] = u1 * phi_d.cos() * theta_d.sin() / m.m;
+        }
+        let desired = [phi_d, theta_d, r.psi];
+
+        // Desired-angle rates.
+        let omega_d = match self.options.desired_rate {
+            DesiredRate::Zero => [0.0; 3],
+            DesiredRate::Filtered => {
+                let prev = if self.state.started { self.state.prev_desired } else { desired };
+                let tau = self.options.rate_filter_tau;
+                let mut w = [0.0; 3];
+                for j in 0..3 {
+                    w[j] = (tau * self.state.desired_rate[j] + (desired[j] - prev[j])) / (tau + self.h);
+                }
+                self.state.desired_rate = w;
+                if r.force_mode {
+                    w[1] = force_pitch_rate(r.force, r.force_rate, m.m, m.g);
+                }
+                w
+            }
+        };
+
+        // Attitude loop, eq. (25).
+        let inertia = [m.ix, m.iy, m.iz];
+        let mut torques = [0.0; 3];
+        let mut e_att = [0.0; 3];
+        for j in 0..3 {
+            e_att[j] = ang[j] - desired[j];
+            let (v, sj) = self.attitude_bracket(j, e_att[j], rates[j] - omega_d[j]);
+            s[3 + j] = sj;
+            let lever = if j == 2 && self.options.u4_scaling == U4Scaling::Printed { 1.0 } else { m.l };
+            torques[j] = -(l_hat[j] + v) * inertia[j] / lever;
+        }
+
+        // Integrators advance after use.
+        if matches!(self.kind, ControllerKind::Cpid | ControllerKind::Ibc) {
+            for i in 0..3 {
+                if !(i == 0 && r.force_mode) {
+                    self.state.integral[i] += self.h * e_pos[i];
+                }
+                self.state.integral[3 + i] += self.h * e_att[i];
+            }
+        }
+        self.state.prev_desired = desired;
+        self.state.started = true;
+
+        (
+            Command {
+                u: [u1, torques[0], torques[1], torques[2]],
+                virt,
+            },
+            LawDiagnostics { phi_d, theta_d, s },
+        )
+    }
+}

@@ -1,0 +1,26 @@
+//! The amsim controller side: extended state observers, the CNGFTSM law and its four
+//! baselines, references, the one discrete loop every runtime shares (MODEL.md §7), scenario
+//! files and metrics.
+//!
+//! Pure: no I/O, no FFI, no IPC. The observer ([`observer::Observer`]) and the control law
+//! ([`law::ControlLaw`]) are separate pieces with explicit inputs and outputs
+//! ([`signals`]), so they can run in different processes.
+
+#![warn(missing_docs)]
+
+pub mod closed_loop;
+pub mod discretize;
+pub mod gains;
+pub mod law;
+pub mod metrics;
+pub mod observer;
+pub mod options;
+pub mod reference;
+pub mod sample;
+pub mod scenario;
+pub mod signals;
+
+pub use closed_loop::{simulate, ClosedLoop, ControllerStack, Divergence, PlantStack, RunLog};
+pub use law::ControllerKind;
+pub use sample::{Sample, COLUMNS};
+pub use scenario::{Scenario, ScenarioError};

@@ -1,0 +1,343 @@
+//! Per-run metrics (MODEL.md §8): settle times, position accuracy ρ, force accuracy,
+//! Figure 10's three indices on y, and observer accuracy and delay.
+
+use crate::sample::Sample;
+use amsim_plant::validate;
+use serde::{Deserialize, Serialize};
+
+/// Metric settings (stage windows, bands, tolerances).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct MetricsConfig {
+    /// Effective arm length L beyond the body, m (ρ = ‖error‖ / L).
+    #[serde(deserialize_with = "validate::positive")]
+    pub arm_length: f64,
+    /// Settle bands, m.
+    pub settle_bands: Vec<f64>,
+    /// Relative force tolerance (0.05 = ±5 %).
+    #[serde(deserialize_with = "validate::positive")]
+    pub force_tolerance: f64,
+    /// Start of the approach window (after the initial transient), s.
+    #[serde(deserialize_with = "validate::non_negative")]
+    pub approach_start: f64,
+    /// Start of the tracking stage = end of the approach stage, s.
+    #[serde(deserialize_with = "validate::non_negative")]
+    pub tracking_start: f64,
+    /// Start of the stable stage, s.
+    #[serde(deserialize_with = "validate::non_negative")]
+    pub stable_start: f64,
+    /// Start of the late stable window (after the disturbance jump settles), s.
+    #[serde(deserialize_with = "validate::non_negative")]
+    pub stable_late_start: f64,
+    /// Longest estimation delay searched, s.
+    #[serde(deserialize_with = "validate::non_negative")]
+    pub max_delay: f64,
+}
+
+impl Default for MetricsConfig {
+    fn default() -> Self {
+        Self {
+            arm_length: 0.2,
+            settle_bands: vec![0.02, 0.05],
+            force_tolerance: 0.05,
+            approach_start: 3.0,
+            tracking_start: 10.0,
+            stable_start: 20.0,
+            stable_late_start: 21.0,
+            max_delay: 0.5,
+        }
+    }
+}
+
+/// Settle times for one band (None: never settled before the approach stage ended).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SettleTimes {
+    /// Band, m.
+    pub band: f64,
+    /// x channel, s.
+    pub x: Option<f64>,
+    /// y channel, s.
+    pub y: Option<f64>,
+    /// z channel, s.
+    pub z: Option<f64>,
+    /// 3-D error norm, s.
+    pub xyz: Option<f64>,
+}
+
+/// A value per stage window.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
+pub struct PerStage {
+    /// Approach window (approach_start … tracking_start).
+    pub approach: f64,
+    /// Tracking stage.
+    pub tracking: f64,
+    /// Stable stage.
+    pub stable: f64,
+    /// Late stable window.
+    pub stable_late: f64,
+}
+
+/// Force-regulation metrics.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ForceMetrics {
+    /// First t ≥ tracking_start after which |F − F_d| ≤ tol·|F_d| to the end.
+    pub settle_time: Option<f64>,
+    /// max |F − F_d| in the tracking stage, N.
+    pub max_error_tracking: f64,
+    /// max |F − F_d| in the stable stage, N.
+    pub max_error_stable: f64,
+    /// max |F − F_d| in the late stable window, N.
+    pub max_error_stable_late: f64,
+}
+
+/// Figure 10's indices on y.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Figure10 {
+    /// Convergence: settle time of y in the first band, s.
+    pub convergence: Option<f64>,
+    /// Anti-interference: mean over approach/tracking/stable of max |e_y|, m.
+    pub anti_interference: f64,
+    /// The same with the late stable window.
+    pub anti_interference_late: f64,
+    /// Stability: mean over the stages of half the peak-to-peak of y, m.
+    pub stability: f64,
+    /// The same with the late stable window.
+    pub stability_late: f64,
+}
+
+/// Observer accuracy.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ObserverMetrics {
+    /// max |D̂/m − D/m| per position channel in the stable stage, m/s².
+    pub max_error_d_stable: [f64; 3],
+    /// The same in the late stable window.
+    pub max_error_d_stable_late: [f64; 3],
+    /// max |L̂ − L| per attitude channel in the stable stage, rad/s².
+    pub max_error_l_stable: [f64; 3],
+    /// The same in the late stable window.
+    pub max_error_l_stable_late: [f64; 3],
+    /// Best-fit delay of D̂/m behind D/m (late stable window), s.
+    pub delay_d: [f64; 3],
+    /// Best-fit delay of L̂ behind L (late stable window), s.
+    pub delay_l: [f64; 3],
+}
+
+/// Every metric of one run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Metrics {
+    /// Settle times, one entry per band.
+    pub settle: Vec<SettleTimes>,
+    /// max ρ per stage (3-D before tracking_start, y–z after).
+    pub rho_max: PerStage,
+    /// Force regulation.
+    pub force: ForceMetrics,
+    /// Figure 10 on y.
+    pub figure10_y: Figure10,
+    /// Observers.
+    pub observer: ObserverMetrics,
+}
+
+struct Windows {
+    approach: (f64, f64),
+    tracking: (f64, f64),
+    stable: (f64, f64),
+    stable_late: (f64, f64),
+}
+
+fn in_window(t: f64, w: (f64, f64)) -> bool {
+    t >= w.0 && t < w.1
+}
+
+fn max_over<F: Fn(&Sample) -> f64>(rows: &[Sample], w: (f64, f64), f: F) -> f64 {
+    rows.iter().filter(|r| in_window(r.t, w)).map(f).fold(0.0, f64::max)
+}
+
+fn half_peak_to_peak<F: Fn(&Sample) -> f64>(rows: &[Sample], w: (f64, f64), f: F) -> f64 {
+    let (lo, hi) = rows
+        .iter()
+        .filter(|r| in_window(r.t, w))
+        .map(f)
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
+    if lo.is_finite() && hi.is_finite() {
+        0.5 * (hi - lo)
+    } else {
+        0.0
+    }
+}
+
+/// First time after which `err ≤ band` holds for every sample with t < `end`.
+fn settle_time<F: Fn(&Sample) -> f64>(rows: &[Sample], end: f64, band: f64, err: F) -> Option<f64> {
+    let within: Vec<&Sample> = rows.iter().filter(|r| r.t < end).collect();
+    let last_out = within.iter().rposition(|r| !(err(r) <= band));
+    match last_out {
+        None => within.first().map(|r| r.t),
+        Some(i) if i + 1 < within.len() => Some(within[i + 1].t),
+        Some(_) => None,
+    }
+}
+
+/// Delay τ in [0, max] (whole samples) minimising the RMS of est(t) − truth(t − τ) over `w`.
+fn best_delay(rows: &[Sample], w: (f64, f64), h: f64, max: f64, est: impl Fn(&Sample) -> f64, truth: impl Fn(&Sample) -> f64) -> f64 {
+    let idx: Vec<usize> = (0..rows.len()).filter(|&i| in_window(rows[i].t, w)).collect();
+    let Some(&first) = idx.first() else { return 0.0 };
+    let max_shift = ((max / h).round() as usize).min(first);
+    let mut best = (f64::INFINITY, 0usize);
+    for shift in 0..=max_shift {
+        let sse: f64 = idx
+            .iter()
+            .map(|&i| {
+                let d = est(&rows[i]) - truth(&rows[i - shift]);
+                d * d
+            })
+            .sum();
+        if sse < best.0 {
+            best = (sse, shift);
+        }
+    }
+    best.1 as f64 * h
+}
+
+/// Compute every metric of `rows` (one run) with the references `ref_pos` = (x_d, y_d, z_d).
+pub fn compute(rows: &[Sample], cfg: &MetricsConfig, ref_pos: [f64; 3], h: f64) -> Metrics {
+    let end = rows.last().map_or(0.0, |r| r.t) + h;
+    let win = Windows {
+        approach: (cfg.approach_start, cfg.tracking_start),
+        tracking: (cfg.tracking_start, cfg.stable_start),
+        stable: (cfg.stable_start, end),
+        stable_late: (cfg.stable_late_start, end),
+    };
+    let [xd, yd, zd] = ref_pos;
+    let ex = |r: &Sample| (r.x - xd).abs();
+    let ey = |r: &Sample| (r.y - yd).abs();
+    let ez = |r: &Sample| (r.z - zd).abs();
+    let e3 = |r: &Sample| ((r.x - xd).powi(2) + (r.y - yd).powi(2) + (r.z - zd).powi(2)).sqrt();
+    let eyz = |r: &Sample| ((r.y - yd).powi(2) + (r.z - zd).powi(2)).sqrt();
+    let settle = cfg
+        .settle_bands
+        .iter()
+        .map(|&band| SettleTimes {
+            band,
+            x: settle_time(rows, cfg.tracking_start, band, ex),
+            y: settle_time(rows, cfg.tracking_start, band, ey),
+            z: settle_time(rows, cfg.tracking_start, band, ez),
+            xyz: settle_time(rows, cfg.tracking_start, band, e3),
+        })
+        .collect::<Vec<_>>();
+    let l = cfg.arm_length;
+    let rho_max = PerStage {
+        approach: max_over(rows, win.approach, e3) / l,
+        tracking: max_over(rows, win.tracking, eyz) / l,
+        stable: max_over(rows, win.stable, eyz) / l,
+        stable_late: max_over(rows, win.stable_late, eyz) / l,
+    };
+
+    let ferr = |r: &Sample| (r.F - r.F_d).abs();
+    let force_rows: Vec<Sample> = rows.iter().filter(|r| r.t >= cfg.tracking_start).copied().collect();
+    let last_bad = force_rows
+        .iter()
+        .rposition(|r| !(ferr(r) <= cfg.force_tolerance * r.F_d.abs()));
+    let force_settle = match last_bad {
+        None => force_rows.first().map(|r| r.t),
+        Some(i) if i + 1 < force_rows.len() => Some(force_rows[i + 1].t),
+        Some(_) => None,
+    };
+    let force = ForceMetrics {
+        settle_time: force_settle,
+        max_error_tracking: max_over(rows, win.tracking, ferr),
+        max_error_stable: max_over(rows, win.stable, ferr),
+        max_error_stable_late: max_over(rows, win.stable_late, ferr),
+    };
+
+    let y = |r: &Sample| r.y;
+    let aa = max_over(rows, win.approach, ey);
+    let at = max_over(rows, win.tracking, ey);
+    let figure10_y = Figure10 {
+        convergence: settle.first().and_then(|s| s.y),
+        anti_interference: (aa + at + max_over(rows, win.stable, ey)) / 3.0,
+        anti_interference_late: (aa + at + max_over(rows, win.stable_late, ey)) / 3.0,
+        stability: (half_peak_to_peak(rows, win.approach, y)
+            + half_peak_to_peak(rows, win.tracking, y)
+            + half_peak_to_peak(rows, win.stable, y))
+            / 3.0,
+        stability_late: (half_peak_to_peak(rows, win.approach, y)
+            + half_peak_to_peak(rows, win.tracking, y)
+            + half_peak_to_peak(rows, win.stable_late, y))
+            / 3.0,
+    };
+
+    type Pick = fn(&Sample) -> f64;
+    let d_pairs: [(Pick, Pick); 3] = [
+        (|r| r.Dhat_x_m, |r| r.Dx_m),
+        (|r| r.Dhat_y_m, |r| r.Dy_m),
+        (|r| r.Dhat_z_m, |r| r.Dz_m),
+    ];
+    let l_pairs: [(Pick, Pick); 3] = [
+        (|r| r.Lhat_phi, |r| r.L_phi),
+        (|r| r.Lhat_theta, |r| r.L_theta),
+        (|r| r.Lhat_psi, |r| r.L_psi),
+    ];
+    let max_err = |pairs: &[(Pick, Pick); 3], w| pairs.map(|(e, t)| max_over(rows, w, |r| (e(r) - t(r)).abs()));
+    let delay = |pairs: &[(Pick, Pick); 3]| pairs.map(|(e, t)| best_delay(rows, win.stable_late, h, cfg.max_delay, e, t));
+    let observer = ObserverMetrics {
+        max_error_d_stable: max_err(&d_pairs, win.stable),
+        max_error_d_stable_late: max_err(&d_pairs, win.stable_late),
+        max_error_l_stable: max_err(&l_pairs, win.stable),
+        max_error_l_stable_late: max_err(&l_pairs, win.stable_late),
+        delay_d: delay(&d_pairs),
+        delay_l: delay(&l_pairs),
+    };
+
+    Metrics {
+        settle,
+        rho_max,
+        force,
+        figure10_y,
+        observer,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rows_from(f: impl Fn(f64) -> Sample, n: usize, h: f64) -> Vec<Sample> {
+        (0..n).map(|k| f(k as f64 * h)).collect()
+    }
+
+    #[test]
+    fn settle_time_is_the_first_instant_after_the_last_excursion() {
+        let h = 0.01;
+        // y error = e^{-t}: within 0.05 from t = ln 20 ≈ 2.9957 on.
+        let rows = rows_from(|t| Sample { t, y: 1.0 + (-t).exp(), z: 1.0, ..Default::default() }, 1500, h);
+        let m = compute(&rows, &MetricsConfig::default(), [0.0, 1.0, 1.0], h);
+        let s = m.settle[1].y.unwrap();
+        assert!((s - 3.0).abs() < 1e-9, "{s}");
+        assert_eq!(m.settle[1].z, Some(0.0));
+        assert_eq!(m.settle[1].x, Some(0.0));
+    }
+
+    #[test]
+    fn best_delay_recovers_a_known_lag() {
+        let h = 0.001;
+        let lag = 0.137;
+        let rows = rows_from(|t| Sample { t, Dz_m: t.sin(), Dhat_z_m: (t - lag).sin(), ..Default::default() }, 30_000, h);
+        let m = compute(&rows, &MetricsConfig::default(), [0.0; 3], h);
+        assert!((m.observer.delay_d[2] - lag).abs() < 1.5e-3, "{}", m.observer.delay_d[2]);
+    }
+
+    #[test]
+    fn force_settle_requires_the_band_until_the_end() {
+        let h = 0.01;
+        let rows = rows_from(
+            |t| {
+                let fd = if t >= 10.0 { 0.5 * (t - 10.0) } else { 0.0 };
+                let f = if t < 12.0 { fd + 0.2 } else { fd * 1.01 };
+                Sample { t, F: f, F_d: fd, ..Default::default() }
+            },
+            3000,
+            h,
+        );
+        let m = compute(&rows, &MetricsConfig::default(), [0.0; 3], h);
+        assert!((m.force.settle_time.unwrap() - 12.0).abs() < 1e-9);
+    }
+}

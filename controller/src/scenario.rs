@@ -1,0 +1,345 @@
+//! Scenario files: every parameter, gain, option and disturbance of a run, in TOML.
+//!
+//! The paper scenario is embedded ([`PAPER_TOML`]) and is the default. A scenario file of one's
+//! own only needs the keys it changes. Unknown keys, wrong types and invalid values are
+//! rejected with the file name, line and key; `--set key=value` overrides are applied on top and
+//! named in their own errors.
+
+use crate::gains::{AllGains, CngftsmGains, CnsmGains, CpidGains, IbcGains, ObserverGains};
+use crate::metrics::MetricsConfig;
+use crate::options::Options;
+use crate::reference::ReferenceConfig;
+use amsim_plant::{validate, Disturbance, PlantParams, State};
+use serde::{Deserialize, Serialize};
+
+/// The embedded paper scenario (MODEL.md §3), with comments.
+pub const PAPER_TOML: &str = include_str!("../scenarios/paper.toml");
+
+/// Names of the embedded scenarios.
+pub const EMBEDDED: &[&str] = &["paper"];
+
+/// The embedded scenario called `name`, as TOML text.
+pub fn embedded(name: &str) -> Option<&'static str> {
+    match name {
+        "paper" => Some(PAPER_TOML),
+        _ => None,
+    }
+}
+
+/// Sampling and integration settings.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SimulationConfig {
+    /// Sample period h of the discrete loop, s.
+    #[serde(deserialize_with = "validate::positive")]
+    pub h: f64,
+    /// Duration of the run, s (a whole number of periods).
+    #[serde(deserialize_with = "validate::positive")]
+    pub duration: f64,
+    /// RK4 substeps per sample period.
+    #[serde(deserialize_with = "validate::at_least_one")]
+    pub substeps: u32,
+}
+
+impl Default for SimulationConfig {
+    fn default() -> Self {
+        Self {
+            h: 0.001,
+            duration: 50.0,
+            substeps: 1,
+        }
+    }
+}
+
+/// The initial plant state.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct InitialState {
+    #[serde(deserialize_with = "validate::finite")]
+    pub x: f64,
+    #[serde(deserialize_with = "validate::finite")]
+    pub y: f64,
+    #[serde(deserialize_with = "validate::finite")]
+    pub z: f64,
+    #[serde(deserialize_with = "validate::finite")]
+    pub phi: f64,
+    #[serde(deserialize_with = "validate::finite")]
+    pub theta: f64,
+    #[serde(deserialize_with = "validate::finite")]
+    pub psi: f64,
+    #[serde(deserialize_with = "validate::finite")]
+    pub vx: f64,
+    #[serde(deserialize_with = "validate::finite")]
+    pub vy: f64,
+    #[serde(deserialize_with = "validate::finite")]
+    pub vz: f64,
+    #[serde(deserialize_with = "validate::finite")]
+    pub p: f64,
+    #[serde(deserialize_with = "validate::finite")]
+    pub q: f64,
+    #[serde(deserialize_with = "validate::finite")]
+    pub r: f64,
+}
+
+impl InitialState {
+    /// As a plant state.
+    pub fn state(&self) -> State {
+        State([
+            self.x, self.y, self.z, self.phi, self.theta, self.psi, self.vx, self.vy, self.vz, self.p, self.q, self.r,
+        ])
+    }
+}
+
+/// A complete scenario.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Scenario {
+    /// Sampling and integration.
+    pub simulation: SimulationConfig,
+    /// Plant parameters (also the controllers' model).
+    pub plant: PlantParams,
+    /// Initial state.
+    pub initial: InitialState,
+    /// References and force sequencing.
+    pub reference: ReferenceConfig,
+    /// Disturbances per channel.
+    pub disturbance: Disturbance,
+    /// Observer gains.
+    pub observer: ObserverGains,
+    /// Interpretation options.
+    pub options: Options,
+    /// CNGFTSM / GFTSM gains.
+    pub cngftsm: CngftsmGains,
+    /// CNSM gains.
+    pub cnsm: CnsmGains,
+    /// CPID gains.
+    pub cpid: CpidGains,
+    /// IBC gains.
+    pub ibc: IbcGains,
+    /// Metric settings.
+    pub metrics: MetricsConfig,
+}
+
+/// Why a scenario was rejected.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    /// The file is not valid TOML or a key/value is unknown, mistyped or invalid.
+    #[error("{source_name}: {message}")]
+    File {
+        /// File name (or `<embedded paper>`).
+        source_name: String,
+        /// The parser's message, with line, column and the offending key.
+        message: String,
+    },
+    /// A `--set key=value` override could not be applied.
+    #[error("--set {arg}: {message}")]
+    Override {
+        /// The override as given.
+        arg: String,
+        /// What is wrong with it.
+        message: String,
+    },
+    /// Values that are individually valid but inconsistent together.
+    #[error("{source_name}: {key}: {message}")]
+    Inconsistent {
+        /// File name.
+        source_name: String,
+        /// Dotted key.
+        key: &'static str,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+impl Scenario {
+    /// The paper scenario.
+    pub fn paper() -> Self {
+        Self::default()
+    }
+
+    /// Gains of every law.
+    pub fn gains(&self) -> AllGains {
+        AllGains {
+            cngftsm: self.cngftsm,
+            cnsm: self.cnsm,
+            cpid: self.cpid,
+            ibc: self.ibc,
+        }
+    }
+
+    /// Number of sample intervals N = duration / h (rows logged: N + 1).
+    pub fn intervals(&self) -> u64 {
+        (self.simulation.duration / self.simulation.h).round() as u64
+    }
+
+    /// Parse scenario text, then apply `key=value` overrides (dotted keys, TOML values;
+    /// a value that is not valid TOML is taken as a string).
+    pub fn parse(text: &str, source_name: &str, overrides: &[String]) -> Result<Self, ScenarioError> {
+        let file_err = |e: toml::de::Error| ScenarioError::File {
+            source_name: source_name.to_string(),
+            message: e.to_string().trim_end().to_string(),
+        };
+        let mut scenario: Scenario = toml::from_str(text).map_err(file_err)?;
+        if !overrides.is_empty() {
+            let mut table: toml::Table = toml::from_str(text).map_err(file_err)?;
+            for arg in overrides {
+                apply_override(&mut table, arg)?;
+                scenario = Scenario::deserialize(toml::Value::Table(table.clone())).map_err(|e| {
+                    ScenarioError::Override {
+                        arg: arg.clone(),
+                        message: e.message().trim_end().to_string(),
+                    }
+                })?;
+            }
+        }
+        scenario.check(source_name)?;
+        Ok(scenario)
+    }
+
+    /// Cross-field checks that a single value cannot express.
+    fn check(&self, source_name: &str) -> Result<(), ScenarioError> {
+        let sim = &self.simulation;
+        let inconsistent = |key, message: String| ScenarioError::Inconsistent {
+            source_name: source_name.to_string(),
+            key,
+            message,
+        };
+        if sim.h > sim.duration {
+            return Err(inconsistent(
+                "simulation.h",
+                format!("the sample period {} s is longer than the duration {} s", sim.h, sim.duration),
+            ));
+        }
+        let n = sim.duration / sim.h;
+        if (n - n.round()).abs() > 1e-6 * n.max(1.0) {
+            return Err(inconsistent(
+                "simulation.duration",
+                format!("{} s is not a whole number of sample periods h = {} s", sim.duration, sim.h),
+            ));
+        }
+        if n > 1e9 {
+            return Err(inconsistent("simulation.duration", format!("{n:.0} samples is too many")));
+        }
+        Ok(())
+    }
+
+    /// The scenario as TOML text (complete, every key).
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).unwrap_or_else(|e| format!("# cannot serialize scenario: {e}\n"))
+    }
+}
+
+fn apply_override(table: &mut toml::Table, arg: &str) -> Result<(), ScenarioError> {
+    let err = |message: String| ScenarioError::Override {
+        arg: arg.to_string(),
+        message,
+    };
+    let (key, raw) = arg
+        .split_once('=')
+        .ok_or_else(|| err("expected key=value, e.g. cngftsm.position.lambda=12".into()))?;
+    let key = key.trim();
+    let raw = raw.trim();
+    let value = match toml::from_str::<toml::Table>(&format!("v = {raw}")) {
+        Ok(mut t) => t.remove("v").unwrap_or_else(|| toml::Value::String(raw.into())),
+        Err(_) => toml::Value::String(raw.to_string()),
+    };
+    let parts: Vec<&str> = key.split('.').map(str::trim).collect();
+    if parts.iter().any(|p| p.is_empty()) {
+        return Err(err(format!("`{key}` is not a dotted key")));
+    }
+    let (last, path) = parts.split_last().ok_or_else(|| err("empty key".into()))?;
+    let mut cur = table;
+    for (i, part) in path.iter().enumerate() {
+        let entry = cur
+            .entry(part.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        cur = entry
+            .as_table_mut()
+            .ok_or_else(|| err(format!("`{}` is not a table", parts[..=i].join("."))))?;
+    }
+    cur.insert(last.to_string(), value);
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn embedded_paper_file_is_the_default_scenario() {
+        let s = Scenario::parse(PAPER_TOML, "paper", &[]).unwrap();
+        assert_eq!(s, Scenario::default());
+        assert_eq!(s.intervals(), 50_000);
+    }
+
+    #[test]
+    fn partial_file_overrides_only_its_keys() {
+        let s = Scenario::parse("[cngftsm.position]\nlambda = 12\n", "mine.toml", &[]).unwrap();
+        assert_eq!(s.cngftsm.position.lambda, 12.0);
+        assert_eq!(s.cngftsm.position.alpha, 20.0);
+        assert_eq!(s.cngftsm.attitude, Scenario::default().cngftsm.attitude);
+    }
+
+    fn err(text: &str) -> String {
+        Scenario::parse(text, "bad.toml", &[]).unwrap_err().to_string()
+    }
+
+    #[test]
+    fn unknown_key_is_named_with_file_and_line() {
+        let e = err("[simulation]\nh = 0.001\n\n[plant]\nmass = 2.0\n");
+        assert!(e.starts_with("bad.toml:"), "{e}");
+        assert!(e.contains("line 5"), "{e}");
+        assert!(e.contains("mass"), "{e}");
+    }
+
+    #[test]
+    fn even_exponent_negative_epsilon_and_zero_h_are_rejected() {
+        let e = err("[cngftsm.attitude]\np = 4\n");
+        assert!(e.contains("line 2") && e.contains("p = 4") && e.contains("positive odd"), "{e}");
+        let e = err("[cngftsm.position]\nalpha = 1\nepsilon = -0.5\n");
+        assert!(e.contains("line 3") && e.contains("epsilon") && e.contains("> 0"), "{e}");
+        let e = err("[simulation]\nh = 0\n");
+        assert!(e.contains("line 2") && e.contains("h = 0"), "{e}");
+        let e = err("[observer]\neta1 = 20\n");
+        assert!(e.contains("eta1") && e.contains("< 0"), "{e}");
+    }
+
+    #[test]
+    fn wrong_type_is_rejected() {
+        let e = err("[plant]\nm = \"heavy\"\n");
+        assert!(e.contains("line 2") && e.contains("m = "), "{e}");
+        let e = err("[options]\nswitching = \"smooth\"\n");
+        assert!(e.contains("switching") && e.contains("sat"), "{e}");
+    }
+
+    #[test]
+    fn overrides_apply_and_name_themselves_in_errors() {
+        let s = Scenario::parse(
+            PAPER_TOML,
+            "paper",
+            &["cngftsm.position.lambda=12".into(), "options.switching=sign".into()],
+        )
+        .unwrap();
+        assert_eq!(s.cngftsm.position.lambda, 12.0);
+        assert_eq!(s.options.switching, crate::options::Switching::Sign);
+        let e = Scenario::parse("", "x", &["cnsm.p=2".into()]).unwrap_err().to_string();
+        assert!(e.starts_with("--set cnsm.p=2:") && e.contains("positive odd"), "{e}");
+        let e = Scenario::parse("", "x", &["plant.mass=2".into()]).unwrap_err().to_string();
+        assert!(e.contains("--set plant.mass=2") && e.contains("mass"), "{e}");
+        let e = Scenario::parse("", "x", &["plant".into()]).unwrap_err().to_string();
+        assert!(e.contains("key=value"), "{e}");
+    }
+
+    #[test]
+    fn duration_must_be_whole_periods() {
+        let e = err("[simulation]\nh = 0.003\nduration = 1.0\n");
+        assert!(e.contains("simulation.duration"), "{e}");
+    }
+
+    #[test]
+    fn serialized_scenario_parses_back_identically() {
+        let s = Scenario::default();
+        assert_eq!(Scenario::parse(&s.to_toml(), "round-trip", &[]).unwrap(), s);
+    }
+}

@@ -1,0 +1,117 @@
+//! The plant as a stateful object: state, disturbances and the integrator together.
+
+use crate::disturbance::{Disturbance, DisturbanceProfile, DisturbanceSample};
+use crate::dynamics::{derivative, Input};
+use crate::integrator::rk4_substeps;
+use crate::params::PlantParams;
+use crate::state::State;
+
+/// The simulated aerial manipulator.
+#[derive(Debug, Clone)]
+pub struct Plant {
+    params: PlantParams,
+    disturbance: DisturbanceProfile,
+    state: State,
+    substeps: u32,
+    /// Last disturbance evaluation, keyed by the exact time bits. RK4 evaluates the midpoint
+    /// twice and the end point again at the next step's start; the cache only skips repeated
+    /// work and can never change a result.
+    cache: (u64, DisturbanceSample),
+}
+
+impl Plant {
+    /// A plant at `initial` with RK4 over `substeps` substeps per advance (at least 1).
+    pub fn new(params: PlantParams, disturbance: &Disturbance, initial: State, substeps: u32) -> Self {
+        let profile = disturbance.profile();
+        let cache = (f64::NAN.to_bits(), [f64::NAN; 6]);
+        Self {
+            params,
+            disturbance: profile,
+            state: initial,
+            substeps: substeps.max(1),
+            cache,
+        }
+    }
+
+    /// The physical parameters.
+    pub fn params(&self) -> &PlantParams {
+        &self.params
+    }
+
+    /// The current state.
+    pub fn state(&self) -> &State {
+        &self.state
+    }
+
+    /// Replace the state (used to restore a saved state).
+    pub fn set_state(&mut self, s: State) {
+        self.state = s;
+    }
+
+    /// The disturbance values `[Dx/m, Dy/m, Dz/m, Dφ, Dθ, Dψ]` at `t`.
+    pub fn disturbance_at(&mut self, t: f64) -> DisturbanceSample {
+        disturbance_cached(&self.disturbance, &mut self.cache, t)
+    }
+
+    /// The true lumped attitude disturbance (gyroscopic coupling + external) at `t` for the
+    /// current state: what the attitude ESO estimates.
+    pub fn lumped_attitude(&mut self, t: f64) -> [f64; 3] {
+        let d = self.disturbance_at(t);
+        let g = self.params.gyroscopic(self.state.rates());
+        [g[0] + d[3], g[1] + d[4], g[2] + d[5]]
+    }
+
+    /// Integrate from `t` over `h` with the input `u` held.
+    pub fn advance(&mut self, t: f64, h: f64, u: &Input) {
+        let par = self.params;
+        let profile = &self.disturbance;
+        let cache = &mut self.cache;
+        let mut f = |tt: f64, x: &[f64; 12]| {
+            let d = disturbance_cached(profile, cache, tt);
+            derivative(&par, x, u, &d)
+        };
+        self.state = State(rk4_substeps(&mut f, t, &self.state.0, h, self.substeps));
+    }
+}
+
+#[inline]
+fn disturbance_cached(
+    profile: &DisturbanceProfile,
+    cache: &mut (u64, DisturbanceSample),
+    t: f64,
+) -> DisturbanceSample {
+    let bits = t.to_bits();
+    if cache.0 != bits {
+        *cache = (bits, profile.eval(t));
+    }
+    cache.1
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn free_fall_with_drag_matches_the_analytic_solution() {
+        // U1 = 0, no disturbance: vz' = -g - (kt/m) vz, vz(0) = 0
+        // => vz(t) = -(g m / kt) (1 - exp(-kt t / m)).
+        let par = PlantParams::default();
+        let mut plant = Plant::new(par, &Disturbance::none(), State::default(), 1);
+        let h = 0.001;
+        for k in 0..1000 {
+            plant.advance(k as f64 * h, h, &[0.0; 4]);
+        }
+        let c = par.kt / par.m;
+        let exact = -(par.g / c) * (1.0 - (-c).exp());
+        assert!((plant.state().0[crate::state::VZ] - exact).abs() < 1e-12);
+    }
+
+    #[test]
+    fn cached_and_fresh_disturbance_are_identical() {
+        let mut plant = Plant::new(PlantParams::default(), &Disturbance::default(), State::default(), 1);
+        let a = plant.disturbance_at(12.5);
+        let b = Disturbance::default().profile().eval(12.5);
+        assert_eq!(a, b);
+        assert_eq!(plant.disturbance_at(12.5), b);
+    }
+}
