@@ -56,8 +56,19 @@ impl ControllerStack {
     pub fn new(scenario: &Scenario, kind: ControllerKind) -> Self {
         let h = scenario.simulation.h;
         Self {
-            observer: Observer::new(&scenario.observer, scenario.options.eso_input, scenario.plant, h),
-            law: ControlLaw::new(kind, scenario.plant, &scenario.gains(), &scenario.options, h),
+            observer: Observer::new(
+                &scenario.observer,
+                scenario.options.eso_input,
+                scenario.plant,
+                h,
+            ),
+            law: ControlLaw::new(
+                kind,
+                scenario.plant,
+                &scenario.gains(),
+                &scenario.options,
+                h,
+            ),
             reference: scenario.reference,
         }
     }
@@ -154,7 +165,11 @@ impl PlantStack {
         let t = self.time(k);
         const INPUTS: [&str; 4] = ["U1", "U2", "U3", "U4"];
         if let Some(i) = cmd.u.iter().position(|v| !v.is_finite()) {
-            return Err(Divergence { t, k, channel: INPUTS[i] });
+            return Err(Divergence {
+                t,
+                k,
+                channel: INPUTS[i],
+            });
         }
         self.plant.advance(t, self.h, &cmd.u);
         match self.plant.state().first_non_finite() {
@@ -170,7 +185,12 @@ impl PlantStack {
 
 /// The logged row of one sample.
 #[inline]
-pub fn assemble_sample(params: &amsim_plant::PlantParams, meas: &Measurement, truth: &Truth, out: &ControllerOutput) -> Sample {
+pub fn assemble_sample(
+    params: &amsim_plant::PlantParams,
+    meas: &Measurement,
+    truth: &Truth,
+    out: &ControllerOutput,
+) -> Sample {
     let s: &State = &meas.state;
     let x = &s.0;
     let c = &out.command;
@@ -270,22 +290,19 @@ impl ClosedLoop {
         Ok(true)
     }
 
-    /// One sample, returning its log row (`None` once the run is complete). On divergence the
-    /// row of the failing sample is lost only if the command itself was not finite.
+    /// One sample, returning its log row with the outcome of integrating past it (`None` once
+    /// the run is complete). A diverging sample still yields its row.
     #[inline]
-    pub fn step_logged(&mut self) -> Result<Option<Sample>, (Option<Sample>, Divergence)> {
+    pub fn step_logged(&mut self) -> Option<(Sample, Result<(), Divergence>)> {
         if self.k > self.intervals {
-            return Ok(None);
+            return None;
         }
         let k = self.k;
         let meas = self.plant.measure(k);
         let truth = self.plant.truth(k);
         let out = self.controller.sample(&meas, &self.applied);
         let row = assemble_sample(self.plant.plant.params(), &meas, &truth, &out);
-        match self.finish(k, &out) {
-            Ok(()) => Ok(Some(row)),
-            Err(e) => Err((Some(row), e)),
-        }
+        Some((row, self.finish(k, &out)))
     }
 
     #[inline]
@@ -308,23 +325,17 @@ impl ClosedLoop {
     /// error.
     pub fn run(&mut self) -> RunLog {
         let mut rows = Vec::with_capacity((self.rows() - self.k) as usize);
-        loop {
-            match self.step_logged() {
-                Ok(Some(r)) => rows.push(r),
-                Ok(None) => break,
-                Err((r, e)) => {
-                    rows.extend(r);
-                    return RunLog {
-                        rows,
-                        divergence: Some(e),
-                        tilt_guard_hits: self.controller.law.snapshot().tilt_guard_hits,
-                    };
-                }
+        let mut divergence = None;
+        while let Some((row, outcome)) = self.step_logged() {
+            rows.push(row);
+            if let Err(e) = outcome {
+                divergence = Some(e);
+                break;
             }
         }
         RunLog {
             rows,
-            divergence: None,
+            divergence,
             tilt_guard_hits: self.controller.law.snapshot().tilt_guard_hits,
         }
     }
@@ -357,7 +368,9 @@ mod tests {
         let mut a = ClosedLoop::new(&sc, ControllerKind::Cngftsm);
         let mut b = a.clone();
         while a.step().unwrap() {}
-        while b.step_logged().unwrap().is_some() {}
+        while let Some((_, r)) = b.step_logged() {
+            r.unwrap();
+        }
         assert_eq!(a.plant.plant.state(), b.plant.plant.state());
         assert_eq!(a.k(), 1001);
     }

@@ -9,7 +9,11 @@ use serde::{Deserialize, Serialize};
 /// `ATTITUDE` only selects the paper preset used for keys a scenario file leaves out
 /// (Table 2 for position, Table 3 for attitude), so a file may override single gains.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields, bound(deserialize = "SmcGains<ATTITUDE>: Default"))]
+#[serde(
+    default,
+    deny_unknown_fields,
+    bound(deserialize = "SmcGains<ATTITUDE>: Default")
+)]
 pub struct SmcGains<const ATTITUDE: bool> {
     /// Switching gain λ.
     #[serde(deserialize_with = "validate::non_negative")]
@@ -119,7 +123,11 @@ impl Default for CnsmGains {
 
 /// PID gains of one channel group: `v = Kp e + Ki ∫e + Kd ė` (`ATTITUDE` selects the preset).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields, bound(deserialize = "PidGains<ATTITUDE>: Default"))]
+#[serde(
+    default,
+    deny_unknown_fields,
+    bound(deserialize = "PidGains<ATTITUDE>: Default")
+)]
 pub struct PidGains<const ATTITUDE: bool> {
     /// Proportional gain.
     #[serde(deserialize_with = "validate::non_negative")]
@@ -133,7 +141,7 @@ pub struct PidGains<const ATTITUDE: bool> {
 }
 
 /// CPID gains.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct CpidGains {
     /// Position channels.
@@ -164,18 +172,13 @@ impl Default for PidGains<true> {
     }
 }
 
-impl Default for CpidGains {
-    fn default() -> Self {
-        Self {
-            position: PidGains::default(),
-            attitude: PidGains::default(),
-        }
-    }
-}
-
 /// Integral-backstepping gains of one channel group (`ATTITUDE` selects the preset).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields, bound(deserialize = "IbcChannelGains<ATTITUDE>: Default"))]
+#[serde(
+    default,
+    deny_unknown_fields,
+    bound(deserialize = "IbcChannelGains<ATTITUDE>: Default")
+)]
 pub struct IbcChannelGains<const ATTITUDE: bool> {
     /// c1.
     #[serde(deserialize_with = "validate::positive")]
@@ -189,7 +192,7 @@ pub struct IbcChannelGains<const ATTITUDE: bool> {
 }
 
 /// IBC gains.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct IbcGains {
     /// Position channels.
@@ -216,15 +219,6 @@ impl Default for IbcChannelGains<true> {
             c1: 40.0,
             c2: 40.0,
             lambda1: 1600.0,
-        }
-    }
-}
-
-impl Default for IbcGains {
-    fn default() -> Self {
-        Self {
-            position: IbcChannelGains::default(),
-            attitude: IbcChannelGains::default(),
         }
     }
 }

@@ -149,7 +149,10 @@ fn in_window(t: f64, w: (f64, f64)) -> bool {
 }
 
 fn max_over<F: Fn(&Sample) -> f64>(rows: &[Sample], w: (f64, f64), f: F) -> f64 {
-    rows.iter().filter(|r| in_window(r.t, w)).map(f).fold(0.0, f64::max)
+    rows.iter()
+        .filter(|r| in_window(r.t, w))
+        .map(f)
+        .fold(0.0, f64::max)
 }
 
 fn half_peak_to_peak<F: Fn(&Sample) -> f64>(rows: &[Sample], w: (f64, f64), f: F) -> f64 {
@@ -157,7 +160,9 @@ fn half_peak_to_peak<F: Fn(&Sample) -> f64>(rows: &[Sample], w: (f64, f64), f: F
         .iter()
         .filter(|r| in_window(r.t, w))
         .map(f)
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(v), hi.max(v))
+        });
     if lo.is_finite() && hi.is_finite() {
         0.5 * (hi - lo)
     } else {
@@ -165,10 +170,15 @@ fn half_peak_to_peak<F: Fn(&Sample) -> f64>(rows: &[Sample], w: (f64, f64), f: F
     }
 }
 
+/// Whether `err` is outside `band` (NaN counts as outside).
+fn out_of_band(err: f64, band: f64) -> bool {
+    err.is_nan() || err > band
+}
+
 /// First time after which `err ≤ band` holds for every sample with t < `end`.
 fn settle_time<F: Fn(&Sample) -> f64>(rows: &[Sample], end: f64, band: f64, err: F) -> Option<f64> {
     let within: Vec<&Sample> = rows.iter().filter(|r| r.t < end).collect();
-    let last_out = within.iter().rposition(|r| !(err(r) <= band));
+    let last_out = within.iter().rposition(|r| out_of_band(err(r), band));
     match last_out {
         None => within.first().map(|r| r.t),
         Some(i) if i + 1 < within.len() => Some(within[i + 1].t),
@@ -177,9 +187,20 @@ fn settle_time<F: Fn(&Sample) -> f64>(rows: &[Sample], end: f64, band: f64, err:
 }
 
 /// Delay τ in [0, max] (whole samples) minimising the RMS of est(t) − truth(t − τ) over `w`.
-fn best_delay(rows: &[Sample], w: (f64, f64), h: f64, max: f64, est: impl Fn(&Sample) -> f64, truth: impl Fn(&Sample) -> f64) -> f64 {
-    let idx: Vec<usize> = (0..rows.len()).filter(|&i| in_window(rows[i].t, w)).collect();
-    let Some(&first) = idx.first() else { return 0.0 };
+fn best_delay(
+    rows: &[Sample],
+    w: (f64, f64),
+    h: f64,
+    max: f64,
+    est: impl Fn(&Sample) -> f64,
+    truth: impl Fn(&Sample) -> f64,
+) -> f64 {
+    let idx: Vec<usize> = (0..rows.len())
+        .filter(|&i| in_window(rows[i].t, w))
+        .collect();
+    let Some(&first) = idx.first() else {
+        return 0.0;
+    };
     let max_shift = ((max / h).round() as usize).min(first);
     let mut best = (f64::INFINITY, 0usize);
     for shift in 0..=max_shift {
@@ -232,10 +253,14 @@ pub fn compute(rows: &[Sample], cfg: &MetricsConfig, ref_pos: [f64; 3], h: f64) 
     };
 
     let ferr = |r: &Sample| (r.F - r.F_d).abs();
-    let force_rows: Vec<Sample> = rows.iter().filter(|r| r.t >= cfg.tracking_start).copied().collect();
+    let force_rows: Vec<Sample> = rows
+        .iter()
+        .filter(|r| r.t >= cfg.tracking_start)
+        .copied()
+        .collect();
     let last_bad = force_rows
         .iter()
-        .rposition(|r| !(ferr(r) <= cfg.force_tolerance * r.F_d.abs()));
+        .rposition(|r| out_of_band(ferr(r), cfg.force_tolerance * r.F_d.abs()));
     let force_settle = match last_bad {
         None => force_rows.first().map(|r| r.t),
         Some(i) if i + 1 < force_rows.len() => Some(force_rows[i + 1].t),
@@ -276,8 +301,12 @@ pub fn compute(rows: &[Sample], cfg: &MetricsConfig, ref_pos: [f64; 3], h: f64) 
         (|r| r.Lhat_theta, |r| r.L_theta),
         (|r| r.Lhat_psi, |r| r.L_psi),
     ];
-    let max_err = |pairs: &[(Pick, Pick); 3], w| pairs.map(|(e, t)| max_over(rows, w, |r| (e(r) - t(r)).abs()));
-    let delay = |pairs: &[(Pick, Pick); 3]| pairs.map(|(e, t)| best_delay(rows, win.stable_late, h, cfg.max_delay, e, t));
+    let max_err = |pairs: &[(Pick, Pick); 3], w| {
+        pairs.map(|(e, t)| max_over(rows, w, |r| (e(r) - t(r)).abs()))
+    };
+    let delay = |pairs: &[(Pick, Pick); 3]| {
+        pairs.map(|(e, t)| best_delay(rows, win.stable_late, h, cfg.max_delay, e, t))
+    };
     let observer = ObserverMetrics {
         max_error_d_stable: max_err(&d_pairs, win.stable),
         max_error_d_stable_late: max_err(&d_pairs, win.stable_late),
@@ -308,7 +337,16 @@ mod tests {
     fn settle_time_is_the_first_instant_after_the_last_excursion() {
         let h = 0.01;
         // y error = e^{-t}: within 0.05 from t = ln 20 ≈ 2.9957 on.
-        let rows = rows_from(|t| Sample { t, y: 1.0 + (-t).exp(), z: 1.0, ..Default::default() }, 1500, h);
+        let rows = rows_from(
+            |t| Sample {
+                t,
+                y: 1.0 + (-t).exp(),
+                z: 1.0,
+                ..Default::default()
+            },
+            1500,
+            h,
+        );
         let m = compute(&rows, &MetricsConfig::default(), [0.0, 1.0, 1.0], h);
         let s = m.settle[1].y.unwrap();
         assert!((s - 3.0).abs() < 1e-9, "{s}");
@@ -320,9 +358,22 @@ mod tests {
     fn best_delay_recovers_a_known_lag() {
         let h = 0.001;
         let lag = 0.137;
-        let rows = rows_from(|t| Sample { t, Dz_m: t.sin(), Dhat_z_m: (t - lag).sin(), ..Default::default() }, 30_000, h);
+        let rows = rows_from(
+            |t| Sample {
+                t,
+                Dz_m: t.sin(),
+                Dhat_z_m: (t - lag).sin(),
+                ..Default::default()
+            },
+            30_000,
+            h,
+        );
         let m = compute(&rows, &MetricsConfig::default(), [0.0; 3], h);
-        assert!((m.observer.delay_d[2] - lag).abs() < 1.5e-3, "{}", m.observer.delay_d[2]);
+        assert!(
+            (m.observer.delay_d[2] - lag).abs() < 1.5e-3,
+            "{}",
+            m.observer.delay_d[2]
+        );
     }
 
     #[test]
@@ -332,7 +383,12 @@ mod tests {
             |t| {
                 let fd = if t >= 10.0 { 0.5 * (t - 10.0) } else { 0.0 };
                 let f = if t < 12.0 { fd + 0.2 } else { fd * 1.01 };
-                Sample { t, F: f, F_d: fd, ..Default::default() }
+                Sample {
+                    t,
+                    F: f,
+                    F_d: fd,
+                    ..Default::default()
+                }
             },
             3000,
             h,

@@ -42,8 +42,10 @@ impl EsoChannel {
     #[inline]
     pub fn advance(&mut self, b: f64, y: f64) {
         let (z1, z2) = (self.z1, self.z2);
-        self.z1 = self.phi[0][0] * z1 + self.phi[0][1] * z2 + self.gamma[0][0] * b + self.gamma[0][1] * y;
-        self.z2 = self.phi[1][0] * z1 + self.phi[1][1] * z2 + self.gamma[1][0] * b + self.gamma[1][1] * y;
+        self.z1 =
+            self.phi[0][0] * z1 + self.phi[0][1] * z2 + self.gamma[0][0] * b + self.gamma[0][1] * y;
+        self.z2 =
+            self.phi[1][0] * z1 + self.phi[1][1] * z2 + self.gamma[1][0] * b + self.gamma[1][1] * y;
     }
 }
 
@@ -166,7 +168,11 @@ mod tests {
                 let e = expm(&[[eta1 * t, t], [eta2 * t, 0.0]]);
                 let e2 = e[1][1] * -d;
                 let e1 = e[0][1] * -d;
-                assert!((ch.z2 - d - e2).abs() < 1e-10, "t={t}: {} vs {e2}", ch.z2 - d);
+                assert!(
+                    (ch.z2 - d - e2).abs() < 1e-10,
+                    "t={t}: {} vs {e2}",
+                    ch.z2 - d
+                );
                 assert!((ch.z1 - e1).abs() < 1e-10);
             }
         }
@@ -195,9 +201,20 @@ mod tests {
 
     #[test]
     fn first_update_keeps_the_zero_initial_estimates() {
-        let mut obs = Observer::new(&ObserverGains::default(), EsoInput::Realized, PlantParams::default(), 0.001);
+        let mut obs = Observer::new(
+            &ObserverGains::default(),
+            EsoInput::Realized,
+            PlantParams::default(),
+            0.001,
+        );
         let meas = Measurement::default();
-        let est = obs.update(&meas, &Command { u: [100.0; 4], virt: [1.0; 3] });
+        let est = obs.update(
+            &meas,
+            &Command {
+                u: [100.0; 4],
+                virt: [1.0; 3],
+            },
+        );
         assert_eq!(est, Estimates::default());
         assert!(obs.snapshot().started);
     }

@@ -86,7 +86,8 @@ impl InitialState {
     /// As a plant state.
     pub fn state(&self) -> State {
         State([
-            self.x, self.y, self.z, self.phi, self.theta, self.psi, self.vx, self.vy, self.vz, self.p, self.q, self.r,
+            self.x, self.y, self.z, self.phi, self.theta, self.psi, self.vx, self.vy, self.vz,
+            self.p, self.q, self.r,
         ])
     }
 }
@@ -175,7 +176,11 @@ impl Scenario {
 
     /// Parse scenario text, then apply `key=value` overrides (dotted keys, TOML values;
     /// a value that is not valid TOML is taken as a string).
-    pub fn parse(text: &str, source_name: &str, overrides: &[String]) -> Result<Self, ScenarioError> {
+    pub fn parse(
+        text: &str,
+        source_name: &str,
+        overrides: &[String],
+    ) -> Result<Self, ScenarioError> {
         let file_err = |e: toml::de::Error| ScenarioError::File {
             source_name: source_name.to_string(),
             message: e.to_string().trim_end().to_string(),
@@ -185,12 +190,13 @@ impl Scenario {
             let mut table: toml::Table = toml::from_str(text).map_err(file_err)?;
             for arg in overrides {
                 apply_override(&mut table, arg)?;
-                scenario = Scenario::deserialize(toml::Value::Table(table.clone())).map_err(|e| {
-                    ScenarioError::Override {
-                        arg: arg.clone(),
-                        message: e.message().trim_end().to_string(),
-                    }
-                })?;
+                scenario =
+                    Scenario::deserialize(toml::Value::Table(table.clone())).map_err(|e| {
+                        ScenarioError::Override {
+                            arg: arg.clone(),
+                            message: e.message().trim_end().to_string(),
+                        }
+                    })?;
             }
         }
         scenario.check(source_name)?;
@@ -208,18 +214,27 @@ impl Scenario {
         if sim.h > sim.duration {
             return Err(inconsistent(
                 "simulation.h",
-                format!("the sample period {} s is longer than the duration {} s", sim.h, sim.duration),
+                format!(
+                    "the sample period {} s is longer than the duration {} s",
+                    sim.h, sim.duration
+                ),
             ));
         }
         let n = sim.duration / sim.h;
         if (n - n.round()).abs() > 1e-6 * n.max(1.0) {
             return Err(inconsistent(
                 "simulation.duration",
-                format!("{} s is not a whole number of sample periods h = {} s", sim.duration, sim.h),
+                format!(
+                    "{} s is not a whole number of sample periods h = {} s",
+                    sim.duration, sim.h
+                ),
             ));
         }
         if n > 1e9 {
-            return Err(inconsistent("simulation.duration", format!("{n:.0} samples is too many")));
+            return Err(inconsistent(
+                "simulation.duration",
+                format!("{n:.0} samples is too many"),
+            ));
         }
         Ok(())
     }
@@ -241,7 +256,9 @@ fn apply_override(table: &mut toml::Table, arg: &str) -> Result<(), ScenarioErro
     let key = key.trim();
     let raw = raw.trim();
     let value = match toml::from_str::<toml::Table>(&format!("v = {raw}")) {
-        Ok(mut t) => t.remove("v").unwrap_or_else(|| toml::Value::String(raw.into())),
+        Ok(mut t) => t
+            .remove("v")
+            .unwrap_or_else(|| toml::Value::String(raw.into())),
         Err(_) => toml::Value::String(raw.to_string()),
     };
     let parts: Vec<&str> = key.split('.').map(str::trim).collect();
@@ -282,7 +299,9 @@ mod tests {
     }
 
     fn err(text: &str) -> String {
-        Scenario::parse(text, "bad.toml", &[]).unwrap_err().to_string()
+        Scenario::parse(text, "bad.toml", &[])
+            .unwrap_err()
+            .to_string()
     }
 
     #[test]
@@ -296,9 +315,15 @@ mod tests {
     #[test]
     fn even_exponent_negative_epsilon_and_zero_h_are_rejected() {
         let e = err("[cngftsm.attitude]\np = 4\n");
-        assert!(e.contains("line 2") && e.contains("p = 4") && e.contains("positive odd"), "{e}");
+        assert!(
+            e.contains("line 2") && e.contains("p = 4") && e.contains("positive odd"),
+            "{e}"
+        );
         let e = err("[cngftsm.position]\nalpha = 1\nepsilon = -0.5\n");
-        assert!(e.contains("line 3") && e.contains("epsilon") && e.contains("> 0"), "{e}");
+        assert!(
+            e.contains("line 3") && e.contains("epsilon") && e.contains("> 0"),
+            "{e}"
+        );
         let e = err("[simulation]\nh = 0\n");
         assert!(e.contains("line 2") && e.contains("h = 0"), "{e}");
         let e = err("[observer]\neta1 = 20\n");
@@ -318,16 +343,31 @@ mod tests {
         let s = Scenario::parse(
             PAPER_TOML,
             "paper",
-            &["cngftsm.position.lambda=12".into(), "options.switching=sign".into()],
+            &[
+                "cngftsm.position.lambda=12".into(),
+                "options.switching=sign".into(),
+            ],
         )
         .unwrap();
         assert_eq!(s.cngftsm.position.lambda, 12.0);
         assert_eq!(s.options.switching, crate::options::Switching::Sign);
-        let e = Scenario::parse("", "x", &["cnsm.p=2".into()]).unwrap_err().to_string();
-        assert!(e.starts_with("--set cnsm.p=2:") && e.contains("positive odd"), "{e}");
-        let e = Scenario::parse("", "x", &["plant.mass=2".into()]).unwrap_err().to_string();
-        assert!(e.contains("--set plant.mass=2") && e.contains("mass"), "{e}");
-        let e = Scenario::parse("", "x", &["plant".into()]).unwrap_err().to_string();
+        let e = Scenario::parse("", "x", &["cnsm.p=2".into()])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("--set cnsm.p=2:") && e.contains("positive odd"),
+            "{e}"
+        );
+        let e = Scenario::parse("", "x", &["plant.mass=2".into()])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("--set plant.mass=2") && e.contains("mass"),
+            "{e}"
+        );
+        let e = Scenario::parse("", "x", &["plant".into()])
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("key=value"), "{e}");
     }
 

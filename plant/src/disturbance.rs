@@ -232,7 +232,11 @@ mod tests {
         let t = 15.0_f64;
         assert_eq!(p.eval(t)[1], 6.0 + 2.0 * t.cos());
         assert_eq!(p.eval(t)[3], 0.5 + 0.3 * (0.5 * t).cos());
-        assert_eq!(p.eval(20.0)[2], 6.0 + 2.0 * 20f64.cos(), "t = 20 is the second branch");
+        assert_eq!(
+            p.eval(20.0)[2],
+            6.0 + 2.0 * 20f64.cos(),
+            "t = 20 is the second branch"
+        );
         let t = 33.0_f64;
         assert_eq!(p.eval(t)[2], -6.0 - 2.0 * t.sin());
         assert_eq!(p.eval(t)[5], -0.5 - 0.3 * (0.5 * t).sin());

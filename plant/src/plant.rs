@@ -21,7 +21,12 @@ pub struct Plant {
 
 impl Plant {
     /// A plant at `initial` with RK4 over `substeps` substeps per advance (at least 1).
-    pub fn new(params: PlantParams, disturbance: &Disturbance, initial: State, substeps: u32) -> Self {
+    pub fn new(
+        params: PlantParams,
+        disturbance: &Disturbance,
+        initial: State,
+        substeps: u32,
+    ) -> Self {
         let profile = disturbance.profile();
         let cache = (f64::NAN.to_bits(), [f64::NAN; 6]);
         Self {
@@ -108,7 +113,12 @@ mod tests {
 
     #[test]
     fn cached_and_fresh_disturbance_are_identical() {
-        let mut plant = Plant::new(PlantParams::default(), &Disturbance::default(), State::default(), 1);
+        let mut plant = Plant::new(
+            PlantParams::default(),
+            &Disturbance::default(),
+            State::default(),
+            1,
+        );
         let a = plant.disturbance_at(12.5);
         let b = Disturbance::default().profile().eval(12.5);
         assert_eq!(a, b);

@@ -56,6 +56,8 @@ pub fn at_least_one<'de, D: Deserializer<'de>>(d: D) -> Result<u32, D::Error> {
     if (1..=i64::from(u32::MAX)).contains(&v) {
         Ok(v as u32)
     } else {
-        Err(D::Error::custom(format!("must be an integer >= 1, got {v}")))
+        Err(D::Error::custom(format!(
+            "must be an integer >= 1, got {v}"
+        )))
     }
 }

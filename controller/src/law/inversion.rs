@@ -69,7 +69,12 @@ mod tests {
     #[test]
     fn asin_inversion_reproduces_eqs_20_and_21() {
         let par = PlantParams::default();
-        for &(ux, uy, uz) in &[(1.2, -0.7, 9.9), (-3.0, 2.5, 12.0), (0.0, 0.0, 9.8), (4.0, 4.0, 6.0)] {
+        for &(ux, uy, uz) in &[
+            (1.2, -0.7, 9.9),
+            (-3.0, 2.5, 12.0),
+            (0.0, 0.0, 9.8),
+            (4.0, 4.0, 6.0),
+        ] {
             let u1 = par.m * uz; // any positive thrust
             let (phi, theta) = desired_angles(AngleInversion::Asin, par.m, u1, [ux, uy, uz], None);
             assert!((phi.sin() - (-par.m * uy / u1)).abs() < 1e-15);
@@ -87,9 +92,21 @@ mod tests {
     fn clamp_and_piecewise_forms_saturate_as_printed() {
         let (phi, _) = desired_angles(AngleInversion::Asin, 1.0, 1.0, [0.0, -5.0, 1.0], None);
         assert_eq!(phi, std::f64::consts::FRAC_PI_2);
-        let (phi, _) = desired_angles(AngleInversion::AtanPiecewise, 1.0, 1.0, [0.0, -5.0, 1.0], None);
+        let (phi, _) = desired_angles(
+            AngleInversion::AtanPiecewise,
+            1.0,
+            1.0,
+            [0.0, -5.0, 1.0],
+            None,
+        );
         assert_eq!(phi, std::f64::consts::FRAC_PI_2);
-        let (phi, _) = desired_angles(AngleInversion::AtanPiecewise, 1.0, 1.0, [0.0, -0.5, 1.0], None);
+        let (phi, _) = desired_angles(
+            AngleInversion::AtanPiecewise,
+            1.0,
+            1.0,
+            [0.0, -0.5, 1.0],
+            None,
+        );
         assert_eq!(phi, 0.5f64.atan());
         let (phi, _) = desired_angles(AngleInversion::Atan, 1.0, 1.0, [0.0, -5.0, 1.0], None);
         assert_eq!(phi, 5f64.atan());
@@ -98,10 +115,11 @@ mod tests {
     #[test]
     fn thrust_vector_inversion_points_the_thrust_along_u() {
         let (ux, uy, uz) = (2.0, -1.0, 9.0);
-        let (phi, theta) = desired_angles(AngleInversion::ThrustVector, 1.0, 1.0, [ux, uy, uz], None);
+        let (phi, theta) =
+            desired_angles(AngleInversion::ThrustVector, 1.0, 1.0, [ux, uy, uz], None);
         // Thrust direction for ψ = 0: (cφ sθ, −sφ, cφ cθ) must be parallel to (ux, uy, uz).
         let d = [phi.cos() * theta.sin(), -phi.sin(), phi.cos() * theta.cos()];
-        let n = (ux * ux + uy * uy + uz * uz as f64).sqrt();
+        let n = (ux * ux + uy * uy + uz * uz).sqrt();
         for (a, b) in d.iter().zip([ux / n, uy / n, uz / n]) {
             assert!((a - b).abs() < 1e-15, "{d:?}");
         }
@@ -111,7 +129,8 @@ mod tests {
     fn force_pitch_rate_is_the_derivative_of_force_pitch() {
         let (m, g, f, df) = (1.8, 9.8, 2.0, 0.5);
         let dt = 1e-6;
-        let numeric = (force_pitch(f + df * dt, m, g) - force_pitch(f - df * dt, m, g)) / (2.0 * dt);
+        let numeric =
+            (force_pitch(f + df * dt, m, g) - force_pitch(f - df * dt, m, g)) / (2.0 * dt);
         assert!((numeric - force_pitch_rate(f, df, m, g)).abs() < 1e-9);
     }
 }

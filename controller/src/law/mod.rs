@@ -43,7 +43,13 @@ pub enum ControllerKind {
 
 impl ControllerKind {
     /// All five, in the paper's order.
-    pub const ALL: [Self; 5] = [Self::Cngftsm, Self::Gftsm, Self::Cnsm, Self::Cpid, Self::Ibc];
+    pub const ALL: [Self; 5] = [
+        Self::Cngftsm,
+        Self::Gftsm,
+        Self::Cnsm,
+        Self::Cpid,
+        Self::Ibc,
+    ];
 
     /// Lower-case name (CLI value, CSV file stem).
     pub fn name(self) -> &'static str {
@@ -74,7 +80,9 @@ impl ControllerKind {
 
     /// Parse a lower- or upper-case name.
     pub fn from_name(s: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|k| k.name().eq_ignore_ascii_case(s))
+        Self::ALL
+            .into_iter()
+            .find(|k| k.name().eq_ignore_ascii_case(s))
     }
 }
 
@@ -125,13 +133,21 @@ pub struct ControlLaw {
 
 impl ControlLaw {
     /// A law of `kind` with controller model `model`, sample period `h`.
-    pub fn new(kind: ControllerKind, model: PlantParams, gains: &AllGains, options: &Options, h: f64) -> Self {
+    pub fn new(
+        kind: ControllerKind,
+        model: PlantParams,
+        gains: &AllGains,
+        options: &Options,
+        h: f64,
+    ) -> Self {
         let sw = options.switching;
         let der = options.surface_derivative;
         let pos_smc = Ngftsm::new(gains.cngftsm.position, sw, der);
         let position = match kind {
             ControllerKind::Cngftsm | ControllerKind::Gftsm => PositionLaw::Ngftsm(pos_smc),
-            ControllerKind::Cnsm => PositionLaw::Cnsm(Cnsm::new(gains.cnsm, gains.cngftsm.position, sw)),
+            ControllerKind::Cnsm => {
+                PositionLaw::Cnsm(Cnsm::new(gains.cnsm, gains.cngftsm.position, sw))
+            }
             ControllerKind::Cpid => PositionLaw::Pid,
             ControllerKind::Ibc => PositionLaw::Ibc,
         };
@@ -175,14 +191,21 @@ impl ControlLaw {
     #[inline]
     fn attitude_bracket(&self, j: usize, e: f64, de: f64) -> (f64, f64) {
         match self.kind {
-            ControllerKind::Cpid => pid(&self.gains.cpid.attitude, e, de, self.state.integral[3 + j]),
+            ControllerKind::Cpid => {
+                pid(&self.gains.cpid.attitude, e, de, self.state.integral[3 + j])
+            }
             ControllerKind::Ibc => ibc(&self.gains.ibc.attitude, e, de, self.state.integral[3 + j]),
             _ => self.attitude_smc.bracket(e, de),
         }
     }
 
     /// The command for measurement `meas`, estimates `est` and references `r`.
-    pub fn compute(&mut self, meas: &Measurement, est: &Estimates, r: &ReferenceSample) -> (Command, LawDiagnostics) {
+    pub fn compute(
+        &mut self,
+        meas: &Measurement,
+        est: &Estimates,
+        r: &ReferenceSample,
+    ) -> (Command, LawDiagnostics) {
         let m = self.model;
         let st = &meas.state;
         let pos = st.position();
@@ -220,7 +243,8 @@ impl ControlLaw {
         };
         let u1 = m.m * virt[2] / tilt;
         let force_theta = r.force_mode.then(|| force_pitch(r.force, m.m, m.g));
-        let (phi_d, theta_d) = desired_angles(self.options.angle_inversion, m.m, u1, virt, force_theta);
+        let (phi_d, theta_d) =
+            desired_angles(self.options.angle_inversion, m.m, u1, virt, force_theta);
         if r.force_mode {
             virt[0] = u1 * phi_d.cos() * theta_d.sin() / m.m;
         }
@@ -230,11 +254,16 @@ impl ControlLaw {
         let omega_d = match self.options.desired_rate {
             DesiredRate::Zero => [0.0; 3],
             DesiredRate::Filtered => {
-                let prev = if self.state.started { self.state.prev_desired } else { desired };
+                let prev = if self.state.started {
+                    self.state.prev_desired
+                } else {
+                    desired
+                };
                 let tau = self.options.rate_filter_tau;
                 let mut w = [0.0; 3];
                 for j in 0..3 {
-                    w[j] = (tau * self.state.desired_rate[j] + (desired[j] - prev[j])) / (tau + self.h);
+                    w[j] = (tau * self.state.desired_rate[j] + (desired[j] - prev[j]))
+                        / (tau + self.h);
                 }
                 self.state.desired_rate = w;
                 if r.force_mode {
@@ -252,7 +281,11 @@ impl ControlLaw {
             e_att[j] = ang[j] - desired[j];
             let (v, sj) = self.attitude_bracket(j, e_att[j], rates[j] - omega_d[j]);
             s[3 + j] = sj;
-            let lever = if j == 2 && self.options.u4_scaling == U4Scaling::Printed { 1.0 } else { m.l };
+            let lever = if j == 2 && self.options.u4_scaling == U4Scaling::Printed {
+                1.0
+            } else {
+                m.l
+            };
             torques[j] = -(l_hat[j] + v) * inertia[j] / lever;
         }
 

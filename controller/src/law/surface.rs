@@ -42,7 +42,11 @@ pub struct Ngftsm {
 
 impl Ngftsm {
     /// The law for gains `g` and the two bracket options.
-    pub fn new<const A: bool>(g: SmcGains<A>, switching: Switching, derivative: SurfaceDerivative) -> Self {
+    pub fn new<const A: bool>(
+        g: SmcGains<A>,
+        switching: Switching,
+        derivative: SurfaceDerivative,
+    ) -> Self {
         let g = SmcGains::<false> {
             lambda: g.lambda,
             gamma: g.gamma,
@@ -69,7 +73,11 @@ impl Ngftsm {
         let g = &self.g;
         let ae = e.abs();
         // |e|^(p/q − 1); p = q gives exactly 1 (also at e = 0, where |e|^0 = 1).
-        let pw = if g.p == g.q { 1.0 } else { ae.powf(self.ratio - 1.0) };
+        let pw = if g.p == g.q {
+            1.0
+        } else {
+            ae.powf(self.ratio - 1.0)
+        };
         let terminal = pw * e; // |e|^(p/q) sgn e
         let s = de + g.alpha * e + self.inv_beta * terminal;
         let mut last = self.inv_beta * self.ratio * pw * de;
@@ -169,7 +177,10 @@ mod tests {
             let numeric = (surface_terms(t + dt) - surface_terms(t - dt)) / (2.0 * dt);
             // γ = λ = 0 leaves exactly α ė + (1/β)(p/q)|e|^(p/q−1) ė in v.
             let (analytic, _) = law.bracket(e(t), de(t));
-            assert!((numeric - analytic).abs() < 1e-7, "t={t}: {numeric} vs {analytic}");
+            assert!(
+                (numeric - analytic).abs() < 1e-7,
+                "t={t}: {numeric} vs {analytic}"
+            );
         }
         // With the printed sgn(e), the identity breaks wherever e < 0.
         let printed = Ngftsm::new(g, Switching::Sat, SurfaceDerivative::PrintedSgn);
@@ -192,7 +203,10 @@ mod tests {
             if k > 0 && k % 1000 == 0 {
                 let ds = (s - prev_s) / h;
                 let expect = -g.gamma * s - g.lambda * (s / g.epsilon).clamp(-1.0, 1.0);
-                assert!((ds - expect).abs() < 1e-2 * (1.0 + expect.abs()), "{ds} vs {expect}");
+                assert!(
+                    (ds - expect).abs() < 1e-2 * (1.0 + expect.abs()),
+                    "{ds} vs {expect}"
+                );
             }
             prev_s = s;
             // semi-implicit Euler on ë = −v
@@ -205,13 +219,18 @@ mod tests {
     #[test]
     fn cnsm_sliding_variable_obeys_its_reaching_law() {
         // ṡ = ė + (1/b)(p/q)|ė|^(p/q−1) ë with ë = −v gives ṡ = −(1/b)(p/q)|ė|^(p/q−1)(γ s + λ sat).
-        let law = Cnsm::new(CnsmGains::default(), SmcGains::<false>::PAPER, Switching::Sat);
+        let law = Cnsm::new(
+            CnsmGains::default(),
+            SmcGains::<false>::PAPER,
+            Switching::Sat,
+        );
         let (e, de) = (0.3, -0.4);
         let (v, s) = law.bracket(e, de);
         let dde = -v;
         let ratio = 5.0 / 3.0;
         let ds = de + (1.0 / 1.5) * ratio * de.abs().powf(ratio - 1.0) * dde;
-        let expect = -(1.0 / 1.5) * ratio * de.abs().powf(ratio - 1.0) * (2.0 * s + 10.0 * (s / 2.0));
+        let expect =
+            -(1.0 / 1.5) * ratio * de.abs().powf(ratio - 1.0) * (2.0 * s + 10.0 * (s / 2.0));
         assert!((ds - expect).abs() < 1e-12);
     }
 
