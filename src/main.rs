@@ -1,1 +1,160 @@
-fn main() {}
+//! `amsim`: reproduce the CNGFTSM + ESO aerial-manipulator study, run single controllers,
+//! inspect scenarios.
+//!
+//! Exit codes: 0 success; 1 bad input or I/O failure; 3 a run diverged (its partial outputs
+//! are still written).
+
+use amsim::scenario_source;
+use amsim::study;
+use amsim_controller::ControllerKind;
+use anyhow::Result;
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "amsim",
+    version,
+    about = "Aerial manipulator contact-force simulation: CNGFTSM + ESO and four baselines"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run all five controllers (in parallel), print the comparison table, write CSVs,
+    /// metrics.json and plots. The default command.
+    Compare(RunArgs),
+    /// Run one controller.
+    Simulate {
+        /// The control law.
+        #[arg(long, short, value_enum, default_value_t = Controller::Cngftsm)]
+        controller: Controller,
+        #[command(flatten)]
+        run: RunArgs,
+    },
+    /// Scenario files.
+    #[command(subcommand)]
+    Scenario(ScenarioCommand),
+}
+
+#[derive(Subcommand)]
+enum ScenarioCommand {
+    /// Print an embedded scenario (default: paper) as TOML.
+    Show {
+        /// Embedded scenario name.
+        #[arg(default_value = "paper")]
+        name: String,
+    },
+}
+
+#[derive(Args, Clone, Default)]
+struct RunArgs {
+    /// Scenario: an embedded name (paper) or a TOML file. Keys it omits keep the paper values.
+    #[arg(long, short)]
+    scenario: Option<String>,
+    /// Override one scenario key, e.g. --set cngftsm.position.lambda=12 (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    overrides: Vec<String>,
+    /// Output directory.
+    #[arg(long, short, default_value = "out")]
+    out: PathBuf,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum Controller {
+    Cngftsm,
+    Gftsm,
+    Cnsm,
+    Cpid,
+    Ibc,
+}
+
+impl From<Controller> for ControllerKind {
+    fn from(c: Controller) -> Self {
+        match c {
+            Controller::Cngftsm => Self::Cngftsm,
+            Controller::Gftsm => Self::Gftsm,
+            Controller::Cnsm => Self::Cnsm,
+            Controller::Cpid => Self::Cpid,
+            Controller::Ibc => Self::Ibc,
+        }
+    }
+}
+
+fn run_study(args: &RunArgs, kinds: &[ControllerKind]) -> Result<ExitCode> {
+    let sc = scenario_source::load(args.scenario.as_deref(), &args.overrides)?;
+    let started = std::time::Instant::now();
+    let outcomes = study::run_all(&sc, kinds);
+    tracing::info!(
+        elapsed_ms = started.elapsed().as_millis() as u64,
+        "simulated"
+    );
+    let table = study::write_outputs(&args.out, &sc, &outcomes)?;
+    print!("{table}");
+    println!("outputs written to {}", args.out.display());
+    for o in &outcomes {
+        if o.log.tilt_guard_hits > 0 {
+            tracing::warn!(
+                controller = o.kind.name(),
+                hits = o.log.tilt_guard_hits,
+                "cos(phi)cos(theta) fell below the 1e-3 guard"
+            );
+        }
+    }
+    let diverged: Vec<_> = outcomes
+        .iter()
+        .filter_map(|o| o.log.divergence.as_ref().map(|d| (o.kind, d)))
+        .collect();
+    for (kind, d) in &diverged {
+        eprintln!(
+            "error: {} {d}; the rows up to then are written",
+            kind.label()
+        );
+    }
+    Ok(if diverged.is_empty() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(3)
+    })
+}
+
+fn main() -> ExitCode {
+    tracing_subscriber::fmt()
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env()
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn")),
+        )
+        .with_writer(std::io::stderr)
+        .init();
+    let cli = Cli::parse();
+    let result = match cli.command.unwrap_or(Command::Compare(RunArgs {
+        out: PathBuf::from("out"),
+        ..RunArgs::default()
+    })) {
+        Command::Compare(args) => run_study(&args, &ControllerKind::ALL),
+        Command::Simulate { controller, run } => run_study(&run, &[controller.into()]),
+        Command::Scenario(ScenarioCommand::Show { name }) => {
+            match amsim_controller::scenario::embedded(&name) {
+                Some(text) => {
+                    print!("{text}");
+                    Ok(ExitCode::SUCCESS)
+                }
+                None => Err(anyhow::anyhow!(
+                    "no embedded scenario `{name}` (available: {})",
+                    amsim_controller::scenario::EMBEDDED.join(", ")
+                )),
+            }
+        }
+    };
+    match result {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

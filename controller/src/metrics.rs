@@ -195,22 +195,21 @@ fn best_delay(
     est: impl Fn(&Sample) -> f64,
     truth: impl Fn(&Sample) -> f64,
 ) -> f64 {
-    let idx: Vec<usize> = (0..rows.len())
-        .filter(|&i| in_window(rows[i].t, w))
-        .collect();
-    let Some(&first) = idx.first() else {
+    let Some(first) = rows.iter().position(|r| in_window(r.t, w)) else {
         return 0.0;
     };
+    let last = rows
+        .iter()
+        .rposition(|r| in_window(r.t, w))
+        .unwrap_or(first);
     let max_shift = ((max / h).round() as usize).min(first);
+    let e: Vec<f64> = rows[first..=last].iter().map(est).collect();
+    let tr: Vec<f64> = rows[first - max_shift..=last].iter().map(truth).collect();
     let mut best = (f64::INFINITY, 0usize);
     for shift in 0..=max_shift {
-        let sse: f64 = idx
-            .iter()
-            .map(|&i| {
-                let d = est(&rows[i]) - truth(&rows[i - shift]);
-                d * d
-            })
-            .sum();
+        // truth(t_i − shift·h) for i in the window is tr[i − first + max_shift − shift].
+        let t = &tr[max_shift - shift..max_shift - shift + e.len()];
+        let sse: f64 = e.iter().zip(t).map(|(a, b)| (a - b) * (a - b)).sum();
         if sse < best.0 {
             best = (sse, shift);
         }

@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# Creates (idempotently) the Python virtual environment `.venv/` at the repository root with the
+# pinned FMI tools the FMU tests and examples use: fmpy (validate + FMU2Slave), the FMU
+# manipulation toolbox (`fmutool -check`), libcosimpy (the libcosim master) and matplotlib (the
+# example's plot). Re-running it only installs what is missing or pinned differently.
+set -euo pipefail
+
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+venv="$root/.venv"
+python="${PYTHON:-python3}"
+
+pins=(
+  "fmpy==0.3.32"
+  "fmu-manipulation-toolbox==2.0"
+  "libcosimpy==0.0.6"
+  "matplotlib==3.10.9"
+)
+
+if [ ! -x "$venv/bin/python" ]; then
+  "$python" -m venv "$venv"
+fi
+
+stamp="$venv/.amsim-pins"
+wanted="$(printf '%s\n' "${pins[@]}")"
+if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$wanted" ]; then
+  exit 0
+fi
+
+"$venv/bin/python" -m pip install --disable-pip-version-check --quiet "${pins[@]}"
+printf '%s\n' "$wanted" >"$stamp"
+echo "python-env: $venv ready (${pins[*]})"

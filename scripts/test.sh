@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# The project's one test command (README: "Run all tests"). It installs what the tests need on
+# a fresh machine, then checks formatting, lints with -D warnings, and runs every test of the
+# workspace. Exits non-zero on any failure. .ci/run calls exactly this script.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+say() { printf '\n==> %s\n' "$*"; }
+
+# System packages: libclang for the `fmi` crate's bindgen (test-only dependency).
+missing=()
+for pkg in libclang-dev; do
+  dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" || missing+=("$pkg")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  say "installing ${missing[*]}"
+  export DEBIAN_FRONTEND=noninteractive
+  apt-get update -qq
+  apt-get install -y -qq "${missing[@]}" >/dev/null
+fi
+
+# Python tools the FMU tests drive (pinned, in .venv).
+if [ -f scripts/python-env.sh ]; then
+  say "python tools (.venv)"
+  bash scripts/python-env.sh
+fi
+
+say "cargo fmt --check"
+cargo fmt --all --check
+
+say "cargo clippy -D warnings"
+cargo clippy --workspace --all-targets -- -D warnings
+
+say "cargo test"
+cargo test --workspace

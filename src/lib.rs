@@ -1,0 +1,10 @@
+//! The `amsim` command-line application's library part: output writers (CSV, metrics JSON),
+//! the comparison table, plots, and the commands the binary dispatches to.
+
+#![warn(missing_docs)]
+
+pub mod csv;
+pub mod plots;
+pub mod scenario_source;
+pub mod study;
+pub mod table;

@@ -1,0 +1,116 @@
+//! The comparison table printed by `amsim compare` (in the spirit of the paper's Figure 10,
+//! plus the metrics of MODEL.md §8).
+
+use amsim_controller::metrics::Metrics;
+use std::fmt::Write;
+
+/// One controller's line in the table.
+pub struct Row<'a> {
+    /// Controller label (e.g. `CNGFTSM`).
+    pub label: &'a str,
+    /// Its metrics.
+    pub metrics: &'a Metrics,
+    /// Divergence message, if the run stopped early.
+    pub diverged: Option<String>,
+}
+
+fn opt_s(v: Option<f64>) -> String {
+    v.map_or_else(|| "none".to_string(), |t| format!("{t:.3}"))
+}
+
+fn grid(cells: &[Vec<String>]) -> String {
+    let mut out = String::new();
+    let n = cells[0].len();
+    let widths: Vec<usize> = (0..n)
+        .map(|j| {
+            cells
+                .iter()
+                .map(|row| row[j].chars().count())
+                .max()
+                .unwrap_or(0)
+        })
+        .collect();
+    for (i, row) in cells.iter().enumerate() {
+        let line: Vec<String> = row
+            .iter()
+            .zip(&widths)
+            .enumerate()
+            .map(|(j, (c, w))| {
+                if j == 0 {
+                    format!("{c:<w$}")
+                } else {
+                    format!("{c:>w$}")
+                }
+            })
+            .collect();
+        let _ = writeln!(out, "{}", line.join("  ").trim_end());
+        if i == 0 {
+            let total: usize = widths.iter().sum::<usize>() + 2 * (n - 1);
+            let _ = writeln!(out, "{}", "-".repeat(total));
+        }
+    }
+    out
+}
+
+/// Render the two tables as plain text: Figure 10's indices on y, then the requirements
+/// (position accuracy ρ, force accuracy, observer accuracy).
+pub fn render(rows: &[Row<'_>]) -> String {
+    let mut fig10 = vec![[
+        "controller",
+        "convergence [s]",
+        "anti-interference [m]",
+        "stability [m]",
+        "(21-50 s) anti-int. [m]",
+        "stability [m]",
+    ]
+    .map(String::from)
+    .to_vec()];
+    let mut req = vec![[
+        "controller",
+        "rho 3-10s",
+        "rho 10-20s",
+        "rho 21-50s",
+        "F ±5% from [s]",
+        "|F-Fd| 20-50s [N]",
+        "ESO z err [m/s²]",
+        "delay [s]",
+    ]
+    .map(String::from)
+    .to_vec()];
+    for r in rows {
+        let m = r.metrics;
+        let f = &m.figure10_y;
+        fig10.push(vec![
+            r.label.to_string(),
+            opt_s(f.convergence),
+            format!("{:.5}", f.anti_interference),
+            format!("{:.5}", f.stability),
+            format!("{:.5}", f.anti_interference_late),
+            format!("{:.5}", f.stability_late),
+        ]);
+        req.push(vec![
+            r.label.to_string(),
+            format!("{:.4}", m.rho_max.approach),
+            format!("{:.4}", m.rho_max.tracking),
+            format!("{:.4}", m.rho_max.stable_late),
+            opt_s(m.force.settle_time),
+            format!("{:.4}", m.force.max_error_stable),
+            format!("{:.4}", m.observer.max_error_d_stable_late[2]),
+            format!("{:.3}", m.observer.delay_d[2]),
+        ]);
+    }
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "Figure 10 indices on y (lower is better; convergence = settle time into ±2 cm):"
+    );
+    out += &grid(&fig10);
+    let _ = writeln!(out, "\nRequirements: rho = position error / L (≤ 0.1), force within ±5 % of F_d, ESO error (21-50 s):");
+    out += &grid(&req);
+    for r in rows {
+        if let Some(d) = &r.diverged {
+            let _ = writeln!(out, "{}: {d}", r.label);
+        }
+    }
+    out
+}
