@@ -2,15 +2,15 @@
 //!
 //! [`write_all`] writes, into one directory:
 //!
-//! | file                  | content (paper figure)                                             |
-//! |-----------------------|--------------------------------------------------------------------|
-//! | `positions.png`       | x, y, z against t with the references (Fig. 6a–c)                  |
-//! | `positions_zoom.png`  | the same, ±0.2 m around the reference (x only while in position mode) |
-//! | `yz_plane.png`        | the y–z trajectory, full and zoomed ±0.1 m around (y_d, z_d) (Fig. 6d) |
-//! | `attitudes.png`       | φ, θ, ψ with the desired φ_d, θ_d dashed (Fig. 7)                  |
-//! | `force.png`           | contact force F against F_d, and the thrust U1 (Fig. 8)            |
-//! | `force_zoom.png`      | F against F_d and the error F − F_d, force mode only               |
-//! | `disturbance.png`     | D_z/m against its ESO estimate, L_φ against its estimate (Fig. 9)         |
+//! | file                 | content (paper figure)                                                 |
+//! |----------------------|------------------------------------------------------------------------|
+//! | `positions.png`      | x, y, z against t with the references (Fig. 6a–c)                      |
+//! | `positions_zoom.png` | the same, ±0.2 m around the reference (x only while in position mode)  |
+//! | `yz_plane.png`       | the y–z trajectory, full and zoomed ±0.1 m around (y_d, z_d) (Fig. 6d) |
+//! | `attitudes.png`      | φ, θ, ψ with the desired φ_d, θ_d dashed (Fig. 7)                      |
+//! | `force.png`          | contact force F against F_d, and the thrust U1 (Fig. 8)                |
+//! | `force_zoom.png`     | F against F_d and the error F − F_d, force mode only                   |
+//! | `disturbance.png`    | D_z/m against its ESO estimate, L_φ against its estimate (Fig. 9)      |
 //!
 //! Each run is drawn in a fixed colour per controller label (CNGFTSM red, GFTSM blue, CNSM green,
 //! CPID orange, IBC purple; other labels take further colours), the first run on top.
@@ -85,15 +85,7 @@ pub fn write_all(
         path: dir.to_path_buf(),
         source,
     })?;
-    let figures = [
-        positions(runs, reference),
-        positions_zoom(runs, reference),
-        yz_plane(runs, reference),
-        attitudes(runs),
-        force(runs),
-        force_zoom(runs),
-        disturbance(runs),
-    ];
+    let figures = figures(runs, reference);
     // The figures are independent: draw and encode them in parallel.
     std::thread::scope(|scope| {
         let handles: Vec<_> = figures
@@ -117,6 +109,19 @@ pub fn write_all(
 
 // ---------------------------------------------------------------------------------------------
 // Figure descriptions
+
+/// Every figure [`write_all`] writes.
+fn figures(runs: &[Run<'_>], reference: [f64; 3]) -> Vec<Figure> {
+    vec![
+        positions(runs, reference),
+        positions_zoom(runs, reference),
+        yz_plane(runs, reference),
+        attitudes(runs),
+        force(runs),
+        force_zoom(runs),
+        disturbance(runs),
+    ]
+}
 
 /// A polyline in data coordinates.
 type Pts = Vec<(f64, f64)>;
@@ -791,6 +796,13 @@ fn render(dir: &Path, fig: &Figure) -> Result<PathBuf, PlotError> {
 
 fn draw_figure(path: &Path, fig: &Figure) -> DrawResult {
     let root = BitMapBackend::new(path, (WIDTH, HEIGHT)).into_drawing_area();
+    draw_on(&root, fig)?;
+    root.present()?;
+    Ok(())
+}
+
+/// Draw `fig` onto a `WIDTH` × `HEIGHT` area.
+fn draw_on(root: &Area<'_>, fig: &Figure) -> DrawResult {
     root.fill(&WHITE)?;
     let body = root
         .margin(12, 4, 4, 4)
@@ -800,7 +812,6 @@ fn draw_figure(path: &Path, fig: &Figure) -> DrawResult {
         draw_panel(area, p)?;
     }
     draw_legend(&legend, &fig.legend)?;
-    root.present()?;
     Ok(())
 }
 
@@ -964,9 +975,67 @@ mod tests {
             assert!(f.starts_with(&dir));
             assert_png(f);
         }
-        // Writing again (font registered twice) is harmless.
-        write_all(&dir, &runs[..1], [0.0, 1.0, 1.0]).unwrap();
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// Draw every figure into memory (no PNG encoding, which is slow in debug builds).
+    fn draw_in_memory(runs: &[Run<'_>], reference: [f64; 3]) {
+        assert!(ensure_font());
+        let mut buf = vec![0u8; (WIDTH * HEIGHT * 3) as usize];
+        for fig in figures(runs, reference) {
+            let root = BitMapBackend::with_buffer(&mut buf, (WIDTH, HEIGHT)).into_drawing_area();
+            draw_on(&root, &fig).unwrap_or_else(|e| panic!("{}: {e}", fig.file));
+            root.present().unwrap();
+        }
+        // Something other than the white background was drawn.
+        assert!(buf.iter().any(|&b| b < 128));
+    }
+
+    #[test]
+    fn edge_cases_draw() {
+        let data = short_runs();
+        // A single run, and the font "registered" again.
+        assert!(ensure_font());
+        draw_in_memory(
+            &[Run {
+                label: "CNGFTSM",
+                rows: &data[0].1,
+            }],
+            [0.0, 1.0, 1.0],
+        );
+        // An unknown label, a one-row run, a run that is all NaN and no runs at all.
+        let all_nan = vec![Sample::from_values(&[f64::NAN; crate_columns()]); 3];
+        draw_in_memory(
+            &[
+                Run {
+                    label: "other",
+                    rows: &data[1].1[..1],
+                },
+                Run {
+                    label: "nan",
+                    rows: &all_nan,
+                },
+            ],
+            [f64::NAN, f64::NAN, f64::NAN],
+        );
+        draw_in_memory(&[], [0.0, 1.0, 1.0]);
+        // Huge values (a run blowing up) still give a usable axis.
+        let mut blown = data[1].1.clone();
+        for (i, s) in blown.iter_mut().enumerate() {
+            s.x = 1e300 * i as f64;
+            s.F = -1e200;
+        }
+        draw_in_memory(
+            &[Run {
+                label: "GFTSM",
+                rows: &blown,
+            }],
+            [0.0, 1.0, 1.0],
+        );
+    }
+
+    const fn crate_columns() -> usize {
+        amsim_controller::sample::NUM_COLUMNS
     }
 
     #[test]
@@ -1014,8 +1083,6 @@ mod tests {
         for f in &files {
             assert_png(f);
         }
-        // No runs at all still gives (empty) plots.
-        let files = write_all(&dir, &[], [0.0, 1.0, 1.0]).unwrap();
         assert_eq!(files.len(), 7);
         std::fs::remove_dir_all(&dir).unwrap();
     }
