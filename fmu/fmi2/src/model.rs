@@ -1,0 +1,52 @@
+//! What a model implements to be exported: construction with start values, the
+//! initialization and step hooks, and its dynamic state for `fmi2GetFMUstate` and
+//! serialization. Variable access goes through the [`VariableTable`].
+
+use crate::variable::{ModelInfo, VariableTable};
+use serde::de::DeserializeOwned;
+use serde::Serialize;
+
+/// Why a step did not complete.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum StepError {
+    /// The request itself is wrong (bad time or step size): `fmi2Error`, nothing changed.
+    #[error("{0}")]
+    Rejected(String),
+    /// The model diverged (a non-finite state or command): `fmi2Error`; the state before the
+    /// step is kept so the outputs stay the last finite values.
+    #[error("{0}")]
+    Diverged(String),
+}
+
+/// A model exported through this layer. No global state: everything lives in `Self`, one value
+/// per instance.
+pub trait Model: VariableTable + Send {
+    /// Names, GUID, units and the default experiment.
+    const INFO: ModelInfo;
+
+    /// The dynamic state saved by `fmi2GetFMUstate` (parameter and input values are saved by the
+    /// layer itself through the variable table).
+    type State: Serialize + DeserializeOwned + Clone + Send;
+
+    /// A fresh instance with every variable at its start value.
+    fn new() -> Self;
+
+    /// `fmi2EnterInitializationMode` with the experiment's start time: check the parameters and
+    /// build the model.
+    fn enter_initialization(&mut self, start_time: f64) -> Result<(), String>;
+
+    /// `fmi2ExitInitializationMode`: rebuild if parameters changed during initialization.
+    fn exit_initialization(&mut self) -> Result<(), String>;
+
+    /// `fmi2DoStep` from `t` over `h` (already checked finite and `h > 0`).
+    fn do_step(&mut self, t: f64, h: f64) -> Result<(), StepError>;
+
+    /// The time the model has reached, s.
+    fn time(&self) -> f64;
+
+    /// The dynamic state.
+    fn save(&self) -> Self::State;
+
+    /// Restore a dynamic state, after the layer has restored the parameter and input values.
+    fn restore(&mut self, state: &Self::State) -> Result<(), String>;
+}

@@ -1,0 +1,352 @@
+//! `amsim_controller.fmu`: both extended state observers and the selectable control law.
+//!
+//! Sampling contract (MODEL.md §7 across two FMUs). At communication point t_k = k·h the
+//! outputs are the command for sample k, computed on first read from the inputs as they are
+//! then (direct feedthrough: the measured state → U1–U4) and recomputed if the inputs change
+//! before the next read. `fmi2DoStep(t_k, h)` commits the sample that was **last published**
+//! (read), or computes it from the current inputs if none was read, and moves to k + 1.
+//!
+//! - A Gauss-Seidel master (set plant outputs → read controller outputs → set plant inputs →
+//!   step both) therefore runs exactly the in-process loop, bit for bit.
+//! - A Jacobi master (read every output after the step, then set every input, then step: what
+//!   libcosim's fixed-step algorithm does) reads the controller at t_k before the measurement
+//!   of t_k has been set, so sample k sees the measurement of t_{k−1}: one sample of
+//!   measurement delay, consistently for the plant and for the observer's realized-input term
+//!   (the observer is fed the command the plant actually received).
+
+pub mod state;
+pub mod variables;
+
+use crate::params;
+use crate::timing::{index_of, is_one_period, is_sample};
+use amsim_controller::closed_loop::ControllerOutput;
+use amsim_controller::law::LawState;
+use amsim_controller::observer::ObserverState;
+use amsim_controller::signals::{Command, Measurement, ReferenceSample};
+use amsim_controller::{ControllerKind, ControllerStack};
+use amsim_fmi2::store::{HasParams, ParamStore};
+use amsim_fmi2::{Model, ModelInfo, StepError, Variable, VariableTable};
+use amsim_plant::State;
+use state::{ControllerState, RunState, StackState};
+
+/// The running loop of one instance.
+#[derive(Debug, Clone)]
+struct Run {
+    stack: ControllerStack,
+    h: f64,
+    external: bool,
+    k: u64,
+    applied: Command,
+    base: (ObserverState, LawState),
+    published: Option<ControllerOutput>,
+    /// Whether every value of `published` is finite.
+    published_finite: bool,
+}
+
+/// One instance of the controller FMU.
+#[derive(Debug, Clone)]
+pub struct ControllerFmu {
+    params: ParamStore,
+    /// Measured state inputs, in [`amsim_plant::STATE_NAMES`] order.
+    pub(crate) meas: [f64; 12],
+    /// External references `[x_d, y_d, z_d, psi_d, F_d, dF_d/dt]`.
+    pub(crate) refs: [f64; 6],
+    /// External force-mode flag.
+    pub(crate) force_mode: bool,
+    /// Inputs set since the last published output.
+    pub(crate) inputs_changed: bool,
+    run: Option<Run>,
+    start_time: f64,
+}
+
+impl VariableTable for ControllerFmu {
+    fn variables() -> &'static [Variable<Self>] {
+        variables::VARIABLES
+    }
+}
+
+impl HasParams for ControllerFmu {
+    fn params(&self) -> &ParamStore {
+        &self.params
+    }
+    fn params_mut(&mut self) -> &mut ParamStore {
+        &mut self.params
+    }
+}
+
+/// The controller's GUID. Change it (and the fingerprint test) whenever the variables or the
+/// FMU-state layout change.
+pub const GUID: &str = "amsim-controller-fmi2-v1-i0377e253a0e70c44";
+
+impl ControllerFmu {
+    /// The scenario and law the parameters describe.
+    pub fn configuration(&self) -> Result<(amsim_controller::Scenario, ControllerKind), String> {
+        let sc = params::scenario(
+            self,
+            "amsim_controller",
+            |n| !variables::NON_SCENARIO.contains(&n),
+            false,
+        )?;
+        let name = params::string_param(self, "controller");
+        let kind = ControllerKind::from_name(&name).ok_or_else(|| {
+            format!("parameter controller: unknown law {name:?}; expected cngftsm, gftsm, cnsm, cpid or ibc")
+        })?;
+        Ok((sc, kind))
+    }
+
+    fn build(&mut self) -> Result<(), String> {
+        let (sc, kind) = self.configuration()?;
+        let h = sc.simulation.h;
+        let k = index_of(self.start_time, h).ok_or_else(|| {
+            format!(
+                "start time {} s is not a whole number of sample periods simulation.h = {h} s",
+                self.start_time
+            )
+        })?;
+        let stack = ControllerStack::new(&sc, kind);
+        let base = stack.snapshot();
+        self.run = Some(Run {
+            stack,
+            h,
+            external: params::bool_param(self, "external_references"),
+            k,
+            applied: Command::default(),
+            base,
+            published: None,
+            published_finite: true,
+        });
+        self.params.mark_applied();
+        Ok(())
+    }
+
+    fn running(&mut self) -> Result<&mut Run, String> {
+        if self.run.is_none() || self.params.changed() {
+            self.build()?;
+        }
+        self.run
+            .as_mut()
+            .ok_or_else(|| "the controller is not initialized".to_string())
+    }
+
+    /// The output for the current sample (computed on demand, see the module docs); an error
+    /// if it is not finite.
+    #[inline]
+    pub(crate) fn output(&mut self) -> Result<&ControllerOutput, String> {
+        let cached = !self.inputs_changed
+            && !self.params.changed()
+            && self.run.as_ref().is_some_and(|r| r.published.is_some());
+        if !cached {
+            self.compute()?;
+        }
+        match &self.run {
+            Some(Run {
+                published: Some(o),
+                published_finite: true,
+                ..
+            }) => Ok(o),
+            Some(r) => Err(r.divergence()),
+            None => Err("the controller is not initialized".to_string()),
+        }
+    }
+
+    fn compute(&mut self) -> Result<(), String> {
+        let state = State(self.meas);
+        let refs = self.refs;
+        let force_mode = self.force_mode;
+        let run = self.running()?;
+        if run.published.is_some() {
+            run.stack.restore(&run.base);
+        } else {
+            run.base = run.stack.snapshot();
+        }
+        let meas = Measurement {
+            t: run.k as f64 * run.h,
+            state,
+        };
+        let out = if run.external {
+            let reference = ReferenceSample {
+                pos: [refs[0], refs[1], refs[2]],
+                psi: refs[3],
+                force: refs[4],
+                force_rate: refs[5],
+                force_mode,
+            };
+            let estimates = run.stack.observer.update(&meas, &run.applied);
+            let (command, diagnostics) = run.stack.law.compute(&meas, &estimates, &reference);
+            ControllerOutput {
+                reference,
+                estimates,
+                command,
+                diagnostics,
+            }
+        } else {
+            run.stack.sample(&meas, &run.applied)
+        };
+        run.published_finite = all_finite(&out);
+        run.published = Some(out);
+        self.inputs_changed = false;
+        Ok(())
+    }
+
+    pub(crate) fn tilt_guard_hits(&mut self) -> Result<i32, String> {
+        self.output()?;
+        let run = self.running()?;
+        Ok(run
+            .stack
+            .law
+            .snapshot()
+            .tilt_guard_hits
+            .min(i32::MAX as u64) as i32)
+    }
+}
+
+/// Whether the command and every diagnostic are finite (`x · 0` is 0 exactly for finite `x`).
+#[inline]
+fn all_finite(o: &ControllerOutput) -> bool {
+    let c = &o.command;
+    let e = &o.estimates;
+    let d = &o.diagnostics;
+    let mut acc = d.phi_d * 0.0 + d.theta_d * 0.0;
+    for v in
+        c.u.iter()
+            .chain(&c.virt)
+            .chain(&e.d_m)
+            .chain(&e.l)
+            .chain(&d.s)
+    {
+        acc += v * 0.0;
+    }
+    acc == 0.0
+}
+
+impl Run {
+    #[cold]
+    fn divergence(&self) -> String {
+        const NAMES: [&str; 4] = ["U1", "U2", "U3", "U4"];
+        let t = self.k as f64 * self.h;
+        let Some(o) = &self.published else {
+            return format!("no output computed at t = {t} s");
+        };
+        match o.command.u.iter().position(|v| !v.is_finite()) {
+            Some(i) => format!(
+                "the controller diverged at t = {t} s: {} = {} (check the measured state inputs)",
+                NAMES[i], o.command.u[i]
+            ),
+            None => {
+                format!("the controller diverged at t = {t} s: a diagnostic output is non-finite")
+            }
+        }
+    }
+}
+
+impl Model for ControllerFmu {
+    const INFO: ModelInfo = ModelInfo {
+        model_name: "amsim_controller",
+        model_identifier: "amsim_controller",
+        guid: GUID,
+        description: "Aerial-manipulator controller: position and attitude ESOs with the CNGFTSM law (or GFTSM, CNSM, CPID, IBC), sampled every simulation.h",
+        version: env!("CARGO_PKG_VERSION"),
+        default_experiment: (0.0, 50.0, 0.001),
+        units: crate::units::UNITS,
+    };
+
+    type State = ControllerState;
+
+    fn new() -> Self {
+        Self {
+            params: ParamStore::new::<Self>(),
+            meas: [0.0; 12],
+            refs: [0.0; 6],
+            force_mode: false,
+            inputs_changed: false,
+            run: None,
+            start_time: 0.0,
+        }
+    }
+
+    fn enter_initialization(&mut self, start_time: f64) -> Result<(), String> {
+        self.start_time = start_time;
+        self.build()
+    }
+
+    fn exit_initialization(&mut self) -> Result<(), String> {
+        self.running().map(|_| ())
+    }
+
+    fn do_step(&mut self, t: f64, step: f64) -> Result<(), StepError> {
+        let run = self.running().map_err(StepError::Rejected)?;
+        let (h, k) = (run.h, run.k);
+        if !is_sample(t, h, k) {
+            return Err(StepError::Rejected(format!(
+                "currentCommunicationPoint {t} s is not the controller's time {} s (sample {k})",
+                k as f64 * h
+            )));
+        }
+        if !is_one_period(step, h) {
+            return Err(StepError::Rejected(format!(
+                "communicationStepSize {step} s differs from the sample period simulation.h = {h} s: the controller samples once per step"
+            )));
+        }
+        if self
+            .running()
+            .map_err(StepError::Rejected)?
+            .published
+            .is_none()
+        {
+            self.compute().map_err(StepError::Rejected)?;
+        }
+        let run = self.running().map_err(StepError::Rejected)?;
+        let command = match (&run.published, run.published_finite) {
+            (Some(o), true) => o.command,
+            _ => return Err(StepError::Diverged(run.divergence())),
+        };
+        run.applied = command;
+        run.k += 1;
+        run.published = None;
+        self.inputs_changed = false;
+        Ok(())
+    }
+
+    fn time(&self) -> f64 {
+        self.run
+            .as_ref()
+            .map(|r| r.k as f64 * r.h)
+            .unwrap_or(self.start_time)
+    }
+
+    fn save(&self) -> ControllerState {
+        ControllerState {
+            start_time: self.start_time,
+            inputs_changed: self.inputs_changed,
+            run: self.run.as_ref().map(|r| RunState {
+                k: r.k,
+                applied: (&r.applied).into(),
+                stack: StackState::from(&r.stack.snapshot()),
+                base: StackState::from(&r.base),
+                published: r.published.as_ref().map(Into::into),
+            }),
+        }
+    }
+
+    fn restore(&mut self, s: &ControllerState) -> Result<(), String> {
+        self.inputs_changed = s.inputs_changed;
+        self.start_time = s.start_time;
+        match &s.run {
+            None => {
+                self.run = None;
+                self.params.mark_changed();
+            }
+            Some(rs) => {
+                self.build()?;
+                let run = self.run.as_mut().ok_or("not built")?;
+                run.k = rs.k;
+                run.applied = (&rs.applied).into();
+                run.stack.restore(&(&rs.stack).into());
+                run.base = (&rs.base).into();
+                run.published = rs.published.as_ref().map(Into::into);
+                run.published_finite = run.published.as_ref().is_none_or(all_finite);
+            }
+        }
+        Ok(())
+    }
+}

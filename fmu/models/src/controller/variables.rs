@@ -1,0 +1,291 @@
+//! The controller FMU's variable table: value reference = position in [`VARIABLES`]. Inputs and
+//! outputs carry the CSV column names of MODEL.md §9; parameters carry the scenario-file keys.
+
+use super::ControllerFmu;
+use amsim_fmi2::{param, Access, Causality, Dependencies, Variability, Variable};
+
+type V = Variable<ControllerFmu>;
+
+macro_rules! meas {
+    ($i:expr, $name:literal, $unit:literal, $descr:literal) => {
+        V {
+            name: $name,
+            description: $descr,
+            causality: Causality::Input,
+            variability: Variability::Continuous,
+            access: Access::Real {
+                unit: Some($unit),
+                start: 0.0,
+                get: |m, _| Ok(m.meas[$i]),
+                set: Some(|m, _, v| {
+                    m.meas[$i] = v;
+                    m.inputs_changed = true;
+                }),
+            },
+            dependencies: Dependencies::None,
+        }
+    };
+}
+
+macro_rules! reference {
+    ($i:expr, $name:literal, $unit:literal, $descr:literal) => {
+        V {
+            name: $name,
+            description: $descr,
+            causality: Causality::Input,
+            variability: Variability::Discrete,
+            access: Access::Real {
+                unit: Some($unit),
+                start: 0.0,
+                get: |m, _| Ok(m.refs[$i]),
+                set: Some(|m, _, v| {
+                    m.refs[$i] = v;
+                    m.inputs_changed = true;
+                }),
+            },
+            dependencies: Dependencies::None,
+        }
+    };
+}
+
+macro_rules! out {
+    ($name:literal, $unit:expr, $descr:literal, |$o:ident| $e:expr) => {
+        V {
+            name: $name,
+            description: $descr,
+            causality: Causality::Output,
+            variability: Variability::Discrete,
+            access: Access::Real {
+                unit: $unit,
+                start: 0.0,
+                get: |m, _| m.output().map(|$o| $e),
+                set: None,
+            },
+            dependencies: Dependencies::AllInputs,
+        }
+    };
+}
+
+/// Every variable of `amsim_controller`.
+pub static VARIABLES: &[V] = &[
+    // Parameters.
+    param!(Real "simulation.h", Some("s"), 0.001,
+        "Sample period h of the controller. The communication step must equal it."),
+    param!(String "controller", "cngftsm", &["cngftsm", "gftsm", "cnsm", "cpid", "ibc"],
+        "Control law: cngftsm (the paper's CNGFTSM + ESO), gftsm, cnsm, cpid or ibc"),
+    param!(Boolean "external_references", false,
+        "false: the paper references of the reference.* parameters; true: the inputs x_d, y_d, z_d, psi_d, F_d_ref, dF_d_ref, force_mode"),
+    param!(Real "plant.m", Some("kg"), 1.8, "Controller model: mass m"),
+    param!(Real "plant.g", Some("m/s2"), 9.8, "Controller model: gravity g"),
+    param!(Real "plant.ix", Some("kg.m2"), 0.1535, "Controller model: inertia Ix"),
+    param!(Real "plant.iy", Some("kg.m2"), 0.1535, "Controller model: inertia Iy"),
+    param!(Real "plant.iz", Some("kg.m2"), 0.307, "Controller model: inertia Iz"),
+    param!(Real "plant.kt", Some("kg/s"), 0.09, "Controller model: drag coefficient kt"),
+    param!(Real "plant.l", Some("m"), 0.25, "Controller model: centre to motor shaft l"),
+    param!(Real "reference.x_d", Some("m"), 0.0, "Internal reference x_d (position mode)"),
+    param!(Real "reference.y_d", Some("m"), 1.0, "Internal reference y_d"),
+    param!(Real "reference.z_d", Some("m"), 1.0, "Internal reference z_d"),
+    param!(Real "reference.psi_d", Some("rad"), 0.0, "Internal reference psi_d"),
+    param!(Real "reference.force_start", Some("s"), 10.0,
+        "Internal references: start of force mode on x"),
+    param!(Real "reference.force_rate", Some("N/s"), 0.5, "Internal references: slope of the F_d ramp"),
+    param!(Real "reference.force_max", Some("N"), 5.0, "Internal references: final F_d"),
+    param!(Real "observer.eta1", Some("1/s"), -20.0, "Position ESO gain eta1 (< 0, Table 4)"),
+    param!(Real "observer.eta2", Some("1/s2"), -400.0, "Position ESO gain eta2 (< 0)"),
+    param!(Real "observer.eta3", Some("1/s"), -60.0, "Attitude ESO gain eta3 (< 0)"),
+    param!(Real "observer.eta4", Some("1/s2"), -900.0, "Attitude ESO gain eta4 (< 0)"),
+    param!(String "options.switching", "sat", &["sat", "sign"],
+        "[option] reaching-law switching: sat(s/eps) (default) or the printed sgn"),
+    param!(String "options.surface_derivative", "exact", &["exact", "printed-sgn"],
+        "[option] last bracket term: exact derivative (default) or with the printed extra sgn(e)"),
+    param!(String "options.angle_inversion", "asin", &["asin", "atan", "atan-piecewise", "thrust-vector"],
+        "[option] desired-angle inversion: asin (default), atan, atan-piecewise (eq. 23 as printed), thrust-vector"),
+    param!(String "options.desired_rate", "zero", &["zero", "filtered"],
+        "[option] desired-angle rate: zero (default) or filtered (dirty derivative, analytic in force mode)"),
+    param!(Real "options.rate_filter_tau", Some("s"), 0.01,
+        "[option] time constant of the desired-angle dirty derivative"),
+    param!(String "options.u4_scaling", "restored", &["restored", "printed"],
+        "[option] U4 = -(L+v) Iz / l (restored, default) or -(L+v) Iz (printed)"),
+    param!(String "options.eso_input", "realized", &["realized", "commanded"],
+        "[option] position-ESO input: realized from U1 and attitude (default) or the commanded u_i"),
+    param!(Real "cngftsm.position.lambda", Some("m/s2"), 10.0, "Position NGFTSM: switching gain lambda (Table 2)"),
+    param!(Real "cngftsm.position.gamma", Some("1/s"), 2.0, "Position NGFTSM: proportional reaching gain gamma"),
+    param!(Real "cngftsm.position.alpha", Some("1/s"), 20.0, "Position NGFTSM: linear surface gain alpha"),
+    param!(Real "cngftsm.position.beta", None, 50.0,
+        "Position NGFTSM: terminal surface gain beta (term scaled by 1/beta; unit m^(1-p/q) s)"),
+    param!(Integer "cngftsm.position.p", 5, "Position NGFTSM: exponent numerator p (positive odd)"),
+    param!(Integer "cngftsm.position.q", 3, "Position NGFTSM: exponent denominator q (positive odd)"),
+    param!(Real "cngftsm.position.epsilon", Some("m/s"), 2.0, "Position NGFTSM: boundary layer epsilon"),
+    param!(Real "cngftsm.attitude.lambda", Some("rad/s2"), 20.0, "Attitude NGFTSM: switching gain lambda (Table 3)"),
+    param!(Real "cngftsm.attitude.gamma", Some("1/s"), 80.0, "Attitude NGFTSM: proportional reaching gain gamma"),
+    param!(Real "cngftsm.attitude.alpha", Some("1/s"), 100.0, "Attitude NGFTSM: linear surface gain alpha"),
+    param!(Real "cngftsm.attitude.beta", None, 200.0, "Attitude NGFTSM: terminal surface gain beta"),
+    param!(Integer "cngftsm.attitude.p", 3, "Attitude NGFTSM: exponent numerator p (positive odd)"),
+    param!(Integer "cngftsm.attitude.q", 3, "Attitude NGFTSM: exponent denominator q (positive odd)"),
+    param!(Real "cngftsm.attitude.epsilon", Some("rad/s"), 2.0, "Attitude NGFTSM: boundary layer epsilon"),
+    param!(Real "cnsm.b", None, 1.5, "CNSM position surface gain b (s = e + |de|^(p/q) sgn(de) / b)"),
+    param!(Integer "cnsm.p", 5, "CNSM exponent numerator p (positive odd, 1 < p/q < 2)"),
+    param!(Integer "cnsm.q", 3, "CNSM exponent denominator q (positive odd)"),
+    param!(Real "cpid.position.kp", Some("1/s2"), 30.0, "CPID position Kp"),
+    param!(Real "cpid.position.ki", Some("1/s3"), 15.0, "CPID position Ki"),
+    param!(Real "cpid.position.kd", Some("1/s"), 12.0, "CPID position Kd"),
+    param!(Real "cpid.attitude.kp", Some("1/s2"), 2700.0, "CPID attitude Kp"),
+    param!(Real "cpid.attitude.ki", Some("1/s3"), 27000.0, "CPID attitude Ki"),
+    param!(Real "cpid.attitude.kd", Some("1/s"), 90.0, "CPID attitude Kd"),
+    param!(Real "ibc.position.c1", Some("1/s"), 2.0, "IBC position c1"),
+    param!(Real "ibc.position.c2", Some("1/s"), 10.0, "IBC position c2"),
+    param!(Real "ibc.position.lambda1", Some("1/s2"), 4.0, "IBC position integral gain lambda1"),
+    param!(Real "ibc.attitude.c1", Some("1/s"), 40.0, "IBC attitude c1"),
+    param!(Real "ibc.attitude.c2", Some("1/s"), 40.0, "IBC attitude c2"),
+    param!(Real "ibc.attitude.lambda1", Some("1/s2"), 1600.0, "IBC attitude integral gain lambda1"),
+    // Inputs: the measured state (wire from amsim_plant by name) and external references.
+    meas!(0, "x", "m", "Measured position x"),
+    meas!(1, "y", "m", "Measured position y"),
+    meas!(2, "z", "m", "Measured position z (up)"),
+    meas!(3, "phi", "rad", "Measured roll"),
+    meas!(4, "theta", "rad", "Measured pitch"),
+    meas!(5, "psi", "rad", "Measured yaw"),
+    meas!(6, "vx", "m/s", "Measured velocity x"),
+    meas!(7, "vy", "m/s", "Measured velocity y"),
+    meas!(8, "vz", "m/s", "Measured velocity z"),
+    meas!(9, "p", "rad/s", "Measured roll rate dphi/dt"),
+    meas!(10, "q", "rad/s", "Measured pitch rate dtheta/dt"),
+    meas!(11, "r", "rad/s", "Measured yaw rate dpsi/dt"),
+    reference!(0, "x_d", "m", "Reference x_d (used if external_references)"),
+    reference!(1, "y_d", "m", "Reference y_d (used if external_references)"),
+    reference!(2, "z_d", "m", "Reference z_d (used if external_references)"),
+    reference!(
+        3,
+        "psi_d",
+        "rad",
+        "Reference psi_d (used if external_references)"
+    ),
+    reference!(
+        4,
+        "F_d_ref",
+        "N",
+        "Desired contact force F_d (used if external_references)"
+    ),
+    reference!(
+        5,
+        "dF_d_ref",
+        "N/s",
+        "dF_d/dt, for options.desired_rate = filtered (used if external_references)"
+    ),
+    V {
+        name: "force_mode",
+        description: "x channel in force mode (used if external_references)",
+        causality: Causality::Input,
+        variability: Variability::Discrete,
+        access: Access::Boolean {
+            start: false,
+            get: |m, _| Ok(m.force_mode),
+            set: Some(|m, _, v| {
+                m.force_mode = v;
+                m.inputs_changed = true;
+            }),
+        },
+        dependencies: Dependencies::None,
+    },
+    // Outputs: the command (direct feedthrough) and diagnostics.
+    out!("U1", Some("N"), "Total thrust U1", |o| o.command.u[0]),
+    out!("U2", Some("N.m"), "Roll torque U2", |o| o.command.u[1]),
+    out!("U3", Some("N.m"), "Pitch torque U3", |o| o.command.u[2]),
+    out!("U4", Some("N.m"), "Yaw torque U4", |o| o.command.u[3]),
+    out!("ux_cmd", Some("m/s2"), "Commanded virtual input u_x", |o| o
+        .command
+        .virt[0]),
+    out!("uy_cmd", Some("m/s2"), "Commanded virtual input u_y", |o| o
+        .command
+        .virt[1]),
+    out!("uz_cmd", Some("m/s2"), "Commanded virtual input u_z", |o| o
+        .command
+        .virt[2]),
+    out!("phi_d", Some("rad"), "Desired roll", |o| o
+        .diagnostics
+        .phi_d),
+    out!("theta_d", Some("rad"), "Desired pitch", |o| o
+        .diagnostics
+        .theta_d),
+    out!(
+        "F_d",
+        Some("N"),
+        "Desired contact force used at this sample",
+        |o| o.reference.force
+    ),
+    out!("Dhat_x_m", Some("m/s2"), "ESO estimate D_x/m", |o| o
+        .estimates
+        .d_m[0]),
+    out!("Dhat_y_m", Some("m/s2"), "ESO estimate D_y/m", |o| o
+        .estimates
+        .d_m[1]),
+    out!("Dhat_z_m", Some("m/s2"), "ESO estimate D_z/m", |o| o
+        .estimates
+        .d_m[2]),
+    out!(
+        "Lhat_phi",
+        Some("rad/s2"),
+        "ESO estimate of the lumped roll disturbance",
+        |o| o.estimates.l[0]
+    ),
+    out!(
+        "Lhat_theta",
+        Some("rad/s2"),
+        "ESO estimate of the lumped pitch disturbance",
+        |o| o.estimates.l[1]
+    ),
+    out!(
+        "Lhat_psi",
+        Some("rad/s2"),
+        "ESO estimate of the lumped yaw disturbance",
+        |o| o.estimates.l[2]
+    ),
+    out!(
+        "s_x",
+        Some("m/s"),
+        "Sliding variable of x (0 in force mode; CPID 0, IBC e2)",
+        |o| o.diagnostics.s[0]
+    ),
+    out!("s_y", Some("m/s"), "Sliding variable of y", |o| o
+        .diagnostics
+        .s[1]),
+    out!("s_z", Some("m/s"), "Sliding variable of z", |o| o
+        .diagnostics
+        .s[2]),
+    out!("s_phi", Some("rad/s"), "Sliding variable of roll", |o| o
+        .diagnostics
+        .s[3]),
+    out!("s_theta", Some("rad/s"), "Sliding variable of pitch", |o| o
+        .diagnostics
+        .s[4]),
+    out!("s_psi", Some("rad/s"), "Sliding variable of yaw", |o| o
+        .diagnostics
+        .s[5]),
+    V {
+        name: "force_mode_active",
+        description: "Whether the x channel was in force mode at this sample",
+        causality: Causality::Output,
+        variability: Variability::Discrete,
+        access: Access::Boolean {
+            start: false,
+            get: |m, _| m.output().map(|o| o.reference.force_mode),
+            set: None,
+        },
+        dependencies: Dependencies::AllInputs,
+    },
+    V {
+        name: "tilt_guard_hits",
+        description: "Samples so far whose cos(phi) cos(theta) hit the 1e-3 guard",
+        causality: Causality::Output,
+        variability: Variability::Discrete,
+        access: Access::Integer {
+            start: 0,
+            get: |m, _| m.tilt_guard_hits(),
+            set: None,
+        },
+        dependencies: Dependencies::AllInputs,
+    },
+];
+
+/// Parameters that are not scenario keys.
+pub const NON_SCENARIO: &[&str] = &["controller", "external_references"];

@@ -1,0 +1,44 @@
+//! The introductions of the two FMUs' `documentation/index.html` (the variable tables follow,
+//! generated from the models' variable tables).
+
+/// Introduction of `amsim_controller.fmu`.
+pub const CONTROLLER_INTRO: &str = r#"<h2>What it is</h2>
+<p>The sampled controller of amsim (MODEL.md §4–§7): the position and attitude extended state
+observers and the control law selected by <code>controller</code> (CNGFTSM by default; GFTSM,
+CNSM, CPID, IBC). Every gain and every [option] of MODEL.md is a parameter, settable before
+<code>fmi2ExitInitializationMode</code>.</p>
+<h2>Wiring</h2>
+<p>Inputs <code>x … r</code> carry the names of <code>amsim_plant</code>'s outputs and outputs
+<code>U1 … U4</code> those of its inputs: connect by name. With
+<code>external_references = false</code> (default) the references are the paper's (the
+<code>reference.*</code> parameters), so a pure wiring of the two FMUs reproduces the study; set it
+to true to drive <code>x_d, y_d, z_d, psi_d, F_d_ref, dF_d_ref, force_mode</code> from outside.</p>
+<h2>Sampling</h2>
+<p>The communication step must equal <code>simulation.h</code>. At t<sub>k</sub> = k·h the
+outputs are the command of sample k, with direct feedthrough from the inputs (declared in
+ModelStructure): they are computed on first read and recomputed if inputs change before the next
+read. <code>fmi2DoStep</code> commits the sample that was last read. A Gauss-Seidel master (set
+plant outputs → read controller → set plant inputs → step both) reproduces the in-process loop
+bit for bit; a Jacobi master (libcosim's fixed-step algorithm) gives one sample (h) of
+measurement delay.</p>
+<h2>Errors</h2>
+<p>Unknown value references, wrong types, non-finite inputs, parameters out of range, a step
+that is not h or not at the controller's time, and a diverging command return
+<code>fmi2Error</code> with a logged message naming the variable; the instance is then in the
+error state until <code>fmi2Reset</code> or <code>fmi2SetFMUstate</code>.</p>"#;
+
+/// Introduction of `amsim_plant.fmu`.
+pub const PLANT_INTRO: &str = r#"<h2>What it is</h2>
+<p>The 6-DoF aerial-manipulator plant of amsim (MODEL.md §1–§2): RK4 with
+<code>simulation.substeps</code> per period <code>simulation.h</code>, the disturbance profile
+selected by <code>disturbance.profile</code> (the paper's eq. 29 by default).</p>
+<h2>Wiring</h2>
+<p>Outputs <code>x … r</code> go to <code>amsim_controller</code>'s inputs of the same names, its
+outputs <code>U1 … U4</code> to the inputs here. <code>Dx_m … L_psi</code> are the true
+disturbances the controller's observers estimate; <code>F</code> is the contact force as the
+paper reports it, <code>Fx_thrust</code> the physical horizontal thrust (direct feedthrough from
+U1).</p>
+<h2>Stepping</h2>
+<p>A communication step must be a whole number of periods h (inputs held over it). A step whose
+state becomes non-finite returns <code>fmi2Error</code>, and the outputs stay at the last finite
+state.</p>"#;

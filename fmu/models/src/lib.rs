@@ -1,0 +1,22 @@
+//! The two amsim FMUs' models on the [`amsim_fmi2`] export layer:
+//!
+//! - [`controller::ControllerFmu`] (`amsim_controller.fmu`): both extended state observers and
+//!   the selectable control law, with direct feedthrough from the measured state to U1–U4;
+//! - [`plant::PlantFmu`] (`amsim_plant.fmu`): the 6-DoF plant with its disturbance profile.
+//!
+//! Both call exactly the functions of the in-process loop (`ControllerStack::sample`,
+//! `PlantStack::measure/truth/advance`) with time t_k = k·h from a step counter, so a
+//! Gauss-Seidel wiring of the two reproduces `amsim simulate` bit for bit. The cdylib crates
+//! `fmu/controller` and `fmu/plant` only export these types.
+
+#![warn(missing_docs)]
+
+pub mod controller;
+pub mod docs;
+pub mod params;
+pub mod plant;
+pub mod timing;
+pub mod units;
+
+pub use controller::ControllerFmu;
+pub use plant::PlantFmu;

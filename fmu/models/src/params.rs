@@ -1,0 +1,93 @@
+//! Parameters → an `amsim_controller::Scenario`. A parameter whose name is a scenario key
+//! (`cngftsm.position.lambda`, `plant.m`, …) is applied as a `key=value` override on the paper
+//! scenario, so the scenario's own validation (ranges, odd exponents, enum names) checks it and
+//! its error names the parameter.
+
+use amsim_controller::Scenario;
+use amsim_fmi2::snapshot::Value;
+use amsim_fmi2::store::HasParams;
+use amsim_fmi2::variable::{format_real, Access, Causality};
+
+/// The value as a TOML value literal.
+pub fn toml_literal(v: &Value) -> String {
+    match v {
+        Value::Real(x) => format_real(*x),
+        Value::Integer(i) => i.to_string(),
+        Value::Boolean(b) => b.to_string(),
+        Value::String(s) => toml::Value::String(s.clone()).to_string(),
+    }
+}
+
+/// Whether `v` equals the variable's start value.
+fn is_start<M>(access: &Access<M>, v: &Value) -> bool {
+    match (access, v) {
+        (Access::Real { start, .. }, Value::Real(x)) => start.to_bits() == x.to_bits(),
+        (Access::Integer { start, .. }, Value::Integer(x)) => start == x,
+        (Access::Boolean { start, .. }, Value::Boolean(x)) => start == x,
+        (Access::String { start, .. }, Value::String(x)) => start == x,
+        _ => false,
+    }
+}
+
+/// The `key=value` overrides of the scenario-key parameters of `m` (all of them with `all`,
+/// otherwise only those that differ from their start values).
+pub fn overrides<M: HasParams>(m: &M, is_key: impl Fn(&str) -> bool, all: bool) -> Vec<String> {
+    let vars = M::variables();
+    m.params()
+        .iter()
+        .filter_map(|(vr, v)| {
+            let var = &vars[vr as usize];
+            (var.causality == Causality::Parameter
+                && is_key(var.name)
+                && (all || !is_start(&var.access, v)))
+            .then(|| format!("{}={}", var.name, toml_literal(v)))
+        })
+        .collect()
+}
+
+/// The scenario the parameters of `m` describe. FMUs have no duration of their own (the
+/// importer's stop time decides), so `simulation.duration` is set to one period to keep the
+/// scenario's whole-periods check out of the way.
+pub fn scenario<M: HasParams>(
+    m: &M,
+    source: &str,
+    is_key: impl Fn(&str) -> bool,
+    all: bool,
+) -> Result<Scenario, String> {
+    let mut ov = overrides(m, &is_key, all);
+    let h = ov
+        .iter()
+        .find_map(|o| o.strip_prefix("simulation.h="))
+        .map(str::to_string)
+        .unwrap_or_else(|| format_real(Scenario::paper().simulation.h));
+    ov.push(format!("simulation.duration={h}"));
+    Scenario::parse("", source, &ov).map_err(|e| e.to_string().replacen("--set ", "parameter ", 1))
+}
+
+/// Value of the String parameter called `name`.
+pub fn string_param<M: HasParams>(m: &M, name: &str) -> String {
+    find(m, name)
+        .and_then(|v| match v {
+            Value::String(s) => Some(s.clone()),
+            _ => None,
+        })
+        .unwrap_or_default()
+}
+
+/// Value of the Boolean parameter called `name`.
+pub fn bool_param<M: HasParams>(m: &M, name: &str) -> bool {
+    matches!(find(m, name), Some(Value::Boolean(true)))
+}
+
+/// Value of the Real parameter called `name`.
+pub fn real_param<M: HasParams>(m: &M, name: &str) -> f64 {
+    match find(m, name) {
+        Some(Value::Real(x)) => *x,
+        _ => f64::NAN,
+    }
+}
+
+fn find<'a, M: HasParams>(m: &'a M, name: &str) -> Option<&'a Value> {
+    let vr = M::variables().iter().position(|v| v.name == name)?;
+    m.params().get(vr as u32)
+}

@@ -1,0 +1,288 @@
+//! `amsim_plant.fmu`: the 6-DoF plant of MODEL.md §1 with its disturbance profile.
+//!
+//! At communication point t_k = k·h the outputs are the state x(t_k), the true disturbances at
+//! t_k and the contact force; `fmi2DoStep(t_k, n·h)` integrates n RK4 periods with the inputs
+//! U1–U4 held, through `PlantStack::advance` (the in-process loop's own code). A state that
+//! becomes non-finite is not kept: the step returns `fmi2Error` and the outputs stay at the
+//! last finite state.
+
+pub mod variables;
+
+use crate::params;
+use crate::timing::{index_of, is_sample, periods_of};
+use amsim_controller::closed_loop::{PlantStack, Truth};
+use amsim_controller::signals::Command;
+use amsim_fmi2::store::{HasParams, ParamStore};
+use amsim_fmi2::{Model, ModelInfo, StepError, Variable, VariableTable};
+use amsim_plant::dynamics::thrust_x;
+use amsim_plant::{Disturbance, DisturbanceTerm, State};
+use serde::{Deserialize, Serialize};
+
+/// The plant's GUID. Change it (and the fingerprint test) whenever the variables or the
+/// FMU-state layout change.
+pub const GUID: &str = "amsim-plant-fmi2-v1-ic29e29067ec718c2";
+
+#[derive(Debug, Clone)]
+struct Run {
+    stack: PlantStack,
+    k: u64,
+    truth: Option<(u64, Truth)>,
+}
+
+/// One instance of the plant FMU.
+#[derive(Debug, Clone)]
+pub struct PlantFmu {
+    params: ParamStore,
+    /// Inputs U1–U4.
+    pub(crate) u: [f64; 4],
+    run: Option<Run>,
+    start_time: f64,
+}
+
+/// The plant FMU's dynamic state.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlantState {
+    /// Start time of the experiment, s.
+    pub start_time: f64,
+    /// `(k, state)` once initialization has started.
+    pub run: Option<(u64, [f64; 12])>,
+}
+
+impl VariableTable for PlantFmu {
+    fn variables() -> &'static [Variable<Self>] {
+        variables::VARIABLES
+    }
+}
+
+impl HasParams for PlantFmu {
+    fn params(&self) -> &ParamStore {
+        &self.params
+    }
+    fn params_mut(&mut self) -> &mut ParamStore {
+        &mut self.params
+    }
+}
+
+impl PlantFmu {
+    fn paper_term(&self, group: &str) -> DisturbanceTerm {
+        let p = |k: &str| params::real_param(self, &format!("disturbance.{group}.{k}"));
+        DisturbanceTerm::Paper {
+            base: p("base"),
+            amplitude: p("amplitude"),
+            omega: p("omega"),
+            t1: p("t1"),
+            t2: p("t2"),
+        }
+    }
+
+    /// The disturbance the `disturbance.*` parameters describe.
+    pub fn disturbance(&self) -> Result<Disturbance, String> {
+        match params::string_param(self, "disturbance.profile").as_str() {
+            "paper" => {
+                let pos = vec![self.paper_term("position")];
+                let att = vec![self.paper_term("attitude")];
+                Ok(Disturbance {
+                    x: pos.clone(),
+                    y: pos.clone(),
+                    z: pos,
+                    phi: att.clone(),
+                    theta: att.clone(),
+                    psi: att,
+                })
+            }
+            "none" => Ok(Disturbance::none()),
+            "custom" => {
+                let text = params::string_param(self, "disturbance.custom");
+                let mut d: Disturbance = toml::from_str(&text)
+                    .map_err(|e| format!("parameter disturbance.custom: {}", e.to_string().trim_end()))?;
+                // Channels the text leaves out get no disturbance (not the paper's).
+                let table: toml::Table = toml::from_str(&text).unwrap_or_default();
+                let none = Disturbance::none();
+                for (name, slot, empty) in [
+                    ("x", &mut d.x, &none.x),
+                    ("y", &mut d.y, &none.y),
+                    ("z", &mut d.z, &none.z),
+                    ("phi", &mut d.phi, &none.phi),
+                    ("theta", &mut d.theta, &none.theta),
+                    ("psi", &mut d.psi, &none.psi),
+                ] {
+                    if !table.contains_key(name) {
+                        slot.clone_from(empty);
+                    }
+                }
+                Ok(d)
+            }
+            other => Err(format!(
+                "parameter disturbance.profile: unknown profile {other:?}; expected paper, none or custom"
+            )),
+        }
+    }
+
+    /// The scenario the parameters describe.
+    pub fn configuration(&self) -> Result<amsim_controller::Scenario, String> {
+        let mut sc = params::scenario(self, "amsim_plant", variables::is_scenario_key, false)?;
+        sc.disturbance = self.disturbance()?;
+        Ok(sc)
+    }
+
+    fn build(&mut self) -> Result<(), String> {
+        let sc = self.configuration()?;
+        let k = index_of(self.start_time, sc.simulation.h).ok_or_else(|| {
+            format!(
+                "start time {} s is not a whole number of periods simulation.h = {} s",
+                self.start_time, sc.simulation.h
+            )
+        })?;
+        self.run = Some(Run {
+            stack: PlantStack::new(&sc),
+            k,
+            truth: None,
+        });
+        self.params.mark_applied();
+        Ok(())
+    }
+
+    fn running(&mut self) -> Result<&mut Run, String> {
+        if self.run.is_none() || self.params.changed() {
+            self.build()?;
+        }
+        self.run
+            .as_mut()
+            .ok_or_else(|| "the plant is not initialized".to_string())
+    }
+
+    pub(crate) fn state(&mut self) -> Result<[f64; 12], String> {
+        Ok(self.running()?.stack.plant.state().0)
+    }
+
+    pub(crate) fn truth(&mut self) -> Result<Truth, String> {
+        let run = self.running()?;
+        match run.truth {
+            Some((k, t)) if k == run.k => Ok(t),
+            _ => {
+                let t = run.stack.truth(run.k);
+                run.truth = Some((run.k, t));
+                Ok(t)
+            }
+        }
+    }
+
+    pub(crate) fn external_attitude(&mut self, j: usize) -> Result<f64, String> {
+        let run = self.running()?;
+        let t = run.stack.time(run.k);
+        Ok(run.stack.plant.disturbance_at(t)[3 + j])
+    }
+
+    pub(crate) fn contact_force(&mut self) -> Result<f64, String> {
+        let run = self.running()?;
+        let p = run.stack.plant.params();
+        Ok(p.m * p.g * run.stack.plant.state().0[4].tan())
+    }
+
+    pub(crate) fn thrust_x(&mut self) -> Result<f64, String> {
+        let u1 = self.u[0];
+        let run = self.running()?;
+        Ok(thrust_x(u1, run.stack.plant.state().angles()))
+    }
+}
+
+impl Model for PlantFmu {
+    const INFO: ModelInfo = ModelInfo {
+        model_name: "amsim_plant",
+        model_identifier: "amsim_plant",
+        guid: GUID,
+        description: "Aerial manipulator plant: 6-DoF quadrotor with a fixed arm under the eq. (29) wind, fixed-step RK4",
+        version: env!("CARGO_PKG_VERSION"),
+        default_experiment: (0.0, 50.0, 0.001),
+        units: crate::units::UNITS,
+    };
+
+    type State = PlantState;
+
+    fn new() -> Self {
+        Self {
+            params: ParamStore::new::<Self>(),
+            u: [0.0; 4],
+            run: None,
+            start_time: 0.0,
+        }
+    }
+
+    fn enter_initialization(&mut self, start_time: f64) -> Result<(), String> {
+        self.start_time = start_time;
+        self.build()
+    }
+
+    fn exit_initialization(&mut self) -> Result<(), String> {
+        self.running().map(|_| ())
+    }
+
+    fn do_step(&mut self, t: f64, step: f64) -> Result<(), StepError> {
+        let u = self.u;
+        let run = self.running().map_err(StepError::Rejected)?;
+        let h = run.stack.h;
+        if !is_sample(t, h, run.k) {
+            return Err(StepError::Rejected(format!(
+                "currentCommunicationPoint {t} s is not the plant's time {} s (sample {})",
+                run.stack.time(run.k),
+                run.k
+            )));
+        }
+        let n = if step == h {
+            Some(1)
+        } else {
+            periods_of(step, h)
+        };
+        let n = n.ok_or_else(|| {
+            StepError::Rejected(format!(
+                "communicationStepSize {step} s is not a whole number of periods simulation.h = {h} s"
+            ))
+        })?;
+        let cmd = Command { u, virt: [0.0; 3] };
+        let before: State = *run.stack.plant.state();
+        let k0 = run.k;
+        for _ in 0..n {
+            if let Err(d) = run.stack.advance(run.k, &cmd) {
+                run.stack.plant.set_state(before);
+                run.k = k0;
+                return Err(StepError::Diverged(format!(
+                    "the plant diverged: {d}; the state is kept at t = {} s",
+                    run.stack.time(k0)
+                )));
+            }
+            run.k += 1;
+        }
+        Ok(())
+    }
+
+    fn time(&self) -> f64 {
+        self.run
+            .as_ref()
+            .map(|r| r.stack.time(r.k))
+            .unwrap_or(self.start_time)
+    }
+
+    fn save(&self) -> PlantState {
+        PlantState {
+            start_time: self.start_time,
+            run: self.run.as_ref().map(|r| (r.k, r.stack.plant.state().0)),
+        }
+    }
+
+    fn restore(&mut self, s: &PlantState) -> Result<(), String> {
+        self.start_time = s.start_time;
+        match s.run {
+            None => {
+                self.run = None;
+                self.params.mark_changed();
+            }
+            Some((k, x)) => {
+                self.build()?;
+                let run = self.run.as_mut().ok_or("not built")?;
+                run.k = k;
+                run.stack.plant.set_state(State(x));
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,197 @@
+//! The plant FMU's variable table: value reference = position in [`VARIABLES`]. Inputs and
+//! outputs carry the CSV column names of MODEL.md §9; parameters carry the scenario-file keys
+//! (the `disturbance.*` ones describe the profile, see [`super::PlantFmu`]).
+
+use super::PlantFmu;
+use amsim_fmi2::{param, Access, Causality, Dependencies, Variability, Variable};
+
+type V = Variable<PlantFmu>;
+
+macro_rules! init {
+    ($name:literal, $unit:literal, $descr:literal) => {
+        param!(Real $name, Some($unit), 0.0, $descr)
+    };
+}
+
+macro_rules! input {
+    ($i:expr, $name:literal, $unit:literal, $descr:literal) => {
+        V {
+            name: $name,
+            description: $descr,
+            causality: Causality::Input,
+            variability: Variability::Continuous,
+            access: Access::Real {
+                unit: Some($unit),
+                start: 0.0,
+                get: |m, _| Ok(m.u[$i]),
+                set: Some(|m, _, v| m.u[$i] = v),
+            },
+            dependencies: Dependencies::None,
+        }
+    };
+}
+
+macro_rules! out {
+    ($name:literal, $unit:literal, $deps:expr, $descr:literal, |$m:ident| $e:expr) => {
+        V {
+            name: $name,
+            description: $descr,
+            causality: Causality::Output,
+            variability: Variability::Continuous,
+            access: Access::Real {
+                unit: Some($unit),
+                start: 0.0,
+                get: |$m, _| $e,
+                set: None,
+            },
+            dependencies: $deps,
+        }
+    };
+}
+
+macro_rules! state_out {
+    ($i:expr, $name:literal, $unit:literal, $descr:literal) => {
+        out!($name, $unit, Dependencies::None, $descr, |m| m
+            .state()
+            .map(|s| s[$i]))
+    };
+}
+
+/// Every variable of `amsim_plant`.
+pub static VARIABLES: &[V] = &[
+    param!(Real "simulation.h", Some("s"), 0.001,
+        "Integration period h: each communication step is a whole number of RK4 periods"),
+    param!(Integer "simulation.substeps", 1, "RK4 substeps per period h"),
+    param!(Real "plant.m", Some("kg"), 1.8, "Mass m (Table 1)"),
+    param!(Real "plant.g", Some("m/s2"), 9.8, "Gravity g"),
+    param!(Real "plant.ix", Some("kg.m2"), 0.1535, "Inertia Ix"),
+    param!(Real "plant.iy", Some("kg.m2"), 0.1535, "Inertia Iy"),
+    param!(Real "plant.iz", Some("kg.m2"), 0.307, "Inertia Iz"),
+    param!(Real "plant.kt", Some("kg/s"), 0.09, "Translational drag coefficient kt"),
+    param!(Real "plant.l", Some("m"), 0.25, "Centre to motor shaft l"),
+    init!("initial.x", "m", "Initial x"),
+    init!("initial.y", "m", "Initial y"),
+    init!("initial.z", "m", "Initial z"),
+    init!("initial.phi", "rad", "Initial roll"),
+    init!("initial.theta", "rad", "Initial pitch"),
+    init!("initial.psi", "rad", "Initial yaw"),
+    init!("initial.vx", "m/s", "Initial vx"),
+    init!("initial.vy", "m/s", "Initial vy"),
+    init!("initial.vz", "m/s", "Initial vz"),
+    init!("initial.p", "rad/s", "Initial roll rate"),
+    init!("initial.q", "rad/s", "Initial pitch rate"),
+    init!("initial.r", "rad/s", "Initial yaw rate"),
+    param!(String "disturbance.profile", "paper", &["paper", "none", "custom"],
+        "Disturbance: paper (eq. 29 with the disturbance.position.* / disturbance.attitude.* terms), none, or custom (disturbance.custom)"),
+    param!(String "disturbance.custom", "",
+        &[],
+        "For profile custom: the body of a scenario [disturbance] table, e.g. y = [{ kind = \"constant\", value = 2.0 }]"),
+    param!(Real "disturbance.position.base", Some("m/s2"), 6.0, "Paper profile, x/y/z D/m: constant part"),
+    param!(Real "disturbance.position.amplitude", Some("m/s2"), 2.0, "Paper profile, x/y/z: amplitude"),
+    param!(Real "disturbance.position.omega", Some("rad/s"), 1.0, "Paper profile, x/y/z: angular frequency"),
+    param!(Real "disturbance.position.t1", Some("s"), 10.0, "Paper profile, x/y/z: end of the constant branch"),
+    param!(Real "disturbance.position.t2", Some("s"), 20.0, "Paper profile, x/y/z: end of the cosine branch"),
+    param!(Real "disturbance.attitude.base", Some("rad/s2"), 0.5, "Paper profile, roll/pitch/yaw: constant part"),
+    param!(Real "disturbance.attitude.amplitude", Some("rad/s2"), 0.3, "Paper profile, roll/pitch/yaw: amplitude"),
+    param!(Real "disturbance.attitude.omega", Some("rad/s"), 0.5, "Paper profile, roll/pitch/yaw: angular frequency"),
+    param!(Real "disturbance.attitude.t1", Some("s"), 10.0, "Paper profile, roll/pitch/yaw: end of the constant branch"),
+    param!(Real "disturbance.attitude.t2", Some("s"), 20.0, "Paper profile, roll/pitch/yaw: end of the cosine branch"),
+    input!(0, "U1", "N", "Total thrust U1, held over the step"),
+    input!(1, "U2", "N.m", "Roll torque U2"),
+    input!(2, "U3", "N.m", "Pitch torque U3"),
+    input!(3, "U4", "N.m", "Yaw torque U4"),
+    state_out!(0, "x", "m", "Position x"),
+    state_out!(1, "y", "m", "Position y"),
+    state_out!(2, "z", "m", "Position z (up)"),
+    state_out!(3, "phi", "rad", "Roll"),
+    state_out!(4, "theta", "rad", "Pitch"),
+    state_out!(5, "psi", "rad", "Yaw"),
+    state_out!(6, "vx", "m/s", "Velocity x"),
+    state_out!(7, "vy", "m/s", "Velocity y"),
+    state_out!(8, "vz", "m/s", "Velocity z"),
+    state_out!(9, "p", "rad/s", "Roll rate dphi/dt"),
+    state_out!(10, "q", "rad/s", "Pitch rate dtheta/dt"),
+    state_out!(11, "r", "rad/s", "Yaw rate dpsi/dt"),
+    out!(
+        "F",
+        "N",
+        Dependencies::None,
+        "Contact force as the paper reports it, m g tan(theta)",
+        |m| m.contact_force()
+    ),
+    out!(
+        "Fx_thrust",
+        "N",
+        Dependencies::Inputs(&["U1"]),
+        "Horizontal thrust U1 (cphi stheta cpsi + sphi spsi) with the current input U1",
+        |m| m.thrust_x()
+    ),
+    out!(
+        "Dx_m",
+        "m/s2",
+        Dependencies::None,
+        "True disturbance D_x/m",
+        |m| m.truth().map(|t| t.d_m[0])
+    ),
+    out!(
+        "Dy_m",
+        "m/s2",
+        Dependencies::None,
+        "True disturbance D_y/m",
+        |m| m.truth().map(|t| t.d_m[1])
+    ),
+    out!(
+        "Dz_m",
+        "m/s2",
+        Dependencies::None,
+        "True disturbance D_z/m",
+        |m| m.truth().map(|t| t.d_m[2])
+    ),
+    out!(
+        "L_phi",
+        "rad/s2",
+        Dependencies::None,
+        "True lumped roll disturbance (gyroscopic + external)",
+        |m| m.truth().map(|t| t.l[0])
+    ),
+    out!(
+        "L_theta",
+        "rad/s2",
+        Dependencies::None,
+        "True lumped pitch disturbance",
+        |m| m.truth().map(|t| t.l[1])
+    ),
+    out!(
+        "L_psi",
+        "rad/s2",
+        Dependencies::None,
+        "True lumped yaw disturbance",
+        |m| m.truth().map(|t| t.l[2])
+    ),
+    out!(
+        "D_phi",
+        "rad/s2",
+        Dependencies::None,
+        "External roll disturbance alone",
+        |m| m.external_attitude(0)
+    ),
+    out!(
+        "D_theta",
+        "rad/s2",
+        Dependencies::None,
+        "External pitch disturbance alone",
+        |m| m.external_attitude(1)
+    ),
+    out!(
+        "D_psi",
+        "rad/s2",
+        Dependencies::None,
+        "External yaw disturbance alone",
+        |m| m.external_attitude(2)
+    ),
+];
+
+/// Whether a parameter is a scenario key (the disturbance ones are assembled separately).
+pub fn is_scenario_key(name: &str) -> bool {
+    !name.starts_with("disturbance.")
+}

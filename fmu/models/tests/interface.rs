@@ -1,0 +1,206 @@
+//! The interface both FMUs declare, checked against independent expectations without loading
+//! the libraries: parameter start values are the paper scenario, names are the MODEL.md §9
+//! columns, the GUIDs follow the interface fingerprint, and the XML is consistent with the
+//! variable table (units declared, causality/variability/initial legal, ModelStructure
+//! complete).
+
+use amsim_controller::{Scenario, COLUMNS};
+use amsim_fmi2::description::{interface_fingerprint, model_description};
+use amsim_fmi2::variable::{Causality, VarType, Variability};
+use amsim_fmi2::{Model, VariableTable};
+use amsim_fmu_models::{params, ControllerFmu, PlantFmu};
+
+/// Bump together with the GUIDs when an FMU-state layout changes.
+const STATE_LAYOUT: u32 = 1;
+
+#[test]
+fn guids_end_in_the_interface_fingerprint() {
+    for (guid, fp) in [
+        (
+            ControllerFmu::INFO.guid,
+            interface_fingerprint::<ControllerFmu>(STATE_LAYOUT),
+        ),
+        (
+            PlantFmu::INFO.guid,
+            interface_fingerprint::<PlantFmu>(STATE_LAYOUT),
+        ),
+    ] {
+        let want = format!("-i{fp:016x}");
+        assert!(
+            guid.ends_with(&want),
+            "the interface changed: set the GUID to end in {want} (and regenerate the golden blobs)"
+        );
+        assert!(guid.chars().all(|c| c.is_ascii_alphanumeric() || c == '-'));
+    }
+}
+
+#[test]
+fn parameter_start_values_are_the_paper_scenario() {
+    let c = ControllerFmu::new();
+    let all = params::scenario(
+        &c,
+        "test",
+        |n| !["controller", "external_references"].contains(&n),
+        true,
+    )
+    .unwrap();
+    let mut paper = Scenario::paper();
+    paper.simulation.duration = paper.simulation.h;
+    assert_eq!(all, paper);
+    let (sc, kind) = c.configuration().unwrap();
+    assert_eq!(
+        (sc, kind),
+        (paper.clone(), amsim_controller::ControllerKind::Cngftsm)
+    );
+    let p = PlantFmu::new();
+    let mut sc = p.configuration().unwrap();
+    assert_eq!(sc.disturbance, Scenario::paper().disturbance);
+    sc.simulation.duration = paper.simulation.duration;
+    assert_eq!(sc, paper);
+}
+
+#[test]
+fn every_scenario_key_of_the_controller_is_a_parameter() {
+    // Keys the controller does not use: duration, substeps, initial state, disturbance, metrics.
+    let toml: toml::Table = toml::from_str(&Scenario::paper().to_toml()).unwrap();
+    let mut keys = Vec::new();
+    fn walk(prefix: &str, t: &toml::Table, out: &mut Vec<String>) {
+        for (k, v) in t {
+            let key = if prefix.is_empty() {
+                k.clone()
+            } else {
+                format!("{prefix}.{k}")
+            };
+            match v {
+                toml::Value::Table(t) => walk(&key, t, out),
+                _ => out.push(key),
+            }
+        }
+    }
+    walk("", &toml, &mut keys);
+    let names: Vec<&str> = ControllerFmu::variables().iter().map(|v| v.name).collect();
+    for k in keys {
+        let unused = ["simulation.duration", "simulation.substeps"].contains(&k.as_str())
+            || ["initial.", "disturbance", "metrics."]
+                .iter()
+                .any(|p| k.starts_with(p));
+        assert_eq!(names.contains(&k.as_str()), !unused, "scenario key {k}");
+    }
+}
+
+#[test]
+fn inputs_and_outputs_carry_the_csv_column_names() {
+    let io = |vars: Vec<(&'static str, Causality)>| {
+        vars.into_iter()
+            .filter(|(_, c)| matches!(c, Causality::Input | Causality::Output))
+            .map(|(n, _)| n)
+            .collect::<Vec<_>>()
+    };
+    let ctl = io(ControllerFmu::variables()
+        .iter()
+        .map(|v| (v.name, v.causality))
+        .collect());
+    let plant = io(PlantFmu::variables()
+        .iter()
+        .map(|v| (v.name, v.causality))
+        .collect());
+    // Together they provide every CSV column but t (the independent variable).
+    for c in COLUMNS.iter().filter(|c| **c != "t") {
+        assert!(
+            ctl.contains(c) || plant.contains(c),
+            "no FMU provides column {c}"
+        );
+    }
+    // The wiring by name: every plant output the controller takes, every controller output the
+    // plant takes.
+    for n in amsim_plant::STATE_NAMES {
+        assert!(ctl.contains(&n) && plant.contains(&n), "{n}");
+    }
+}
+
+fn check_description<M: Model>() {
+    let xml = model_description::<M>();
+    let units: Vec<&str> = M::INFO.units.iter().map(|u| u.0).collect();
+    for v in M::variables() {
+        if let Some(u) = v.unit() {
+            assert!(units.contains(&u), "{}: unit {u} not declared", v.name);
+            assert!(xml.contains(&format!(r#"unit="{u}""#)));
+        }
+        match v.causality {
+            Causality::Parameter => assert!(matches!(
+                v.variability,
+                Variability::Fixed | Variability::Tunable
+            )),
+            Causality::Input | Causality::Output => assert!(matches!(
+                v.variability,
+                Variability::Discrete | Variability::Continuous
+            )),
+            _ => {}
+        }
+        if v.variability == Variability::Continuous {
+            assert_eq!(v.var_type(), VarType::Real, "{}", v.name);
+        }
+    }
+    let outputs = M::variables()
+        .iter()
+        .filter(|v| v.causality == Causality::Output)
+        .count();
+    let outputs_section = xml
+        .split("<Outputs>")
+        .nth(1)
+        .unwrap()
+        .split("</Outputs>")
+        .next()
+        .unwrap();
+    assert_eq!(outputs_section.matches("<Unknown").count(), outputs);
+    assert!(
+        xml.contains(r#"<DefaultExperiment startTime="0.0" stopTime="50.0" stepSize="0.001"/>"#)
+    );
+    assert!(
+        xml.contains(r#"canGetAndSetFMUstate="true""#)
+            && xml.contains(r#"canSerializeFMUstate="true""#)
+    );
+    // Element order of the FMI 2.0 schema.
+    let pos = |tag: &str| xml.find(tag).unwrap_or_else(|| panic!("{tag} missing"));
+    let order = [
+        "<CoSimulation",
+        "<UnitDefinitions",
+        "<LogCategories",
+        "<DefaultExperiment",
+        "<ModelVariables",
+        "<ModelStructure",
+    ];
+    assert!(order.windows(2).all(|w| pos(w[0]) < pos(w[1])));
+}
+
+#[test]
+fn model_descriptions_are_consistent_with_the_tables() {
+    check_description::<ControllerFmu>();
+    check_description::<PlantFmu>();
+    // Direct feedthrough: the controller's U1 depends on all 19 inputs; the plant's state on none.
+    let xml = model_description::<ControllerFmu>();
+    let u1 = ControllerFmu::variables()
+        .iter()
+        .position(|v| v.name == "U1")
+        .unwrap()
+        + 1;
+    let line = xml
+        .lines()
+        .find(|l| l.contains(&format!(r#"<Unknown index="{u1}" dependencies=""#)))
+        .unwrap();
+    let deps = line
+        .split("dependencies=\"")
+        .nth(1)
+        .unwrap()
+        .split('"')
+        .next()
+        .unwrap();
+    assert_eq!(deps.split(' ').count(), 19, "{line}");
+    let xml = model_description::<PlantFmu>();
+    let x = PlantFmu::variables()
+        .iter()
+        .position(|v| v.name == "x")
+        .unwrap()
+        + 1;
+    assert!(xml.contains(&format!(r#"<Unknown index="{x}" dependencies=""/>"#)));
+}

@@ -1,0 +1,299 @@
+//! Bad calls through the real shared libraries never crash the host: each returns `fmi2Error`
+//! with a logged message naming what was wrong, and the instance is usable again after
+//! `fmi2Reset`. Messages are captured through the `fmi` crate's logger, which forwards the
+//! FMU's log to the `log` facade (one test-binary-wide capture, tests serialized by a lock).
+
+mod support;
+
+use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
+use fmi::traits::FmiImport;
+use std::ffi::CString;
+use std::sync::{Mutex, OnceLock};
+use support::{lock, Fmu, Loop};
+
+struct Capture(Mutex<Vec<String>>);
+
+impl log::Log for Capture {
+    fn enabled(&self, _: &log::Metadata) -> bool {
+        true
+    }
+    fn log(&self, r: &log::Record) {
+        if r.module_path() == Some("logger") {
+            self.0.lock().unwrap().push(format!("{}", r.args()));
+        }
+    }
+    fn flush(&self) {}
+}
+
+fn capture() -> &'static Capture {
+    static C: OnceLock<&'static Capture> = OnceLock::new();
+    C.get_or_init(|| {
+        let c: &'static Capture = Box::leak(Box::new(Capture(Mutex::new(Vec::new()))));
+        log::set_logger(c).expect("logger");
+        log::set_max_level(log::LevelFilter::Trace);
+        c
+    })
+}
+
+/// The messages logged while running `f`.
+fn logged(f: impl FnOnce()) -> Vec<String> {
+    let c = capture();
+    c.0.lock().unwrap().clear();
+    f();
+    std::mem::take(&mut *c.0.lock().unwrap())
+}
+
+fn has(msgs: &[String], parts: &[&str]) -> bool {
+    msgs.iter().any(|m| parts.iter().all(|p| m.contains(p)))
+}
+
+fn init(inst: &mut InstanceCS) {
+    Common::setup_experiment(inst, None, 0.0, None).unwrap();
+    Common::enter_initialization_mode(inst).unwrap();
+    Common::exit_initialization_mode(inst).unwrap();
+}
+
+/// After `fmi2Reset` and a new initialization the controller computes sample 0 again.
+fn usable_after_reset(ctl: &Fmu, inst: &mut InstanceCS) {
+    Common::reset(inst).expect("reset");
+    init(inst);
+    let mut u = [0.0];
+    Common::get_real(inst, &ctl.vrs(&["U1"]), &mut u).expect("get after reset");
+    assert!(u[0].is_finite() && u[0] > 0.0);
+    CoSimulation::do_step(inst, 0.0, 0.001, true).expect("step after reset");
+}
+
+#[test]
+fn do_step_before_initialization_is_refused() {
+    let _g = lock();
+    let ctl = Fmu::load("amsim_controller");
+    let mut inst = ctl.import.instantiate_cs("c", false, true).unwrap();
+    let msgs = logged(|| assert!(CoSimulation::do_step(&inst, 0.0, 0.001, true).is_err()));
+    assert!(
+        has(&msgs, &["fmi2DoStep", "not allowed in state instantiated"]),
+        "{msgs:?}"
+    );
+    let msgs = logged(|| assert!(Common::get_real(&mut inst, &[0], &mut [0.0]).is_err()));
+    assert!(has(&msgs, &["fmi2GetReal", "not allowed"]), "{msgs:?}");
+    init(&mut inst);
+    CoSimulation::do_step(&inst, 0.0, 0.001, true).expect("after initialization");
+}
+
+#[test]
+fn unknown_and_mistyped_value_references_are_named() {
+    let _g = lock();
+    let ctl = Fmu::load("amsim_controller");
+    let mut inst = ctl.import.instantiate_cs("c", false, true).unwrap();
+    init(&mut inst);
+    let msgs = logged(|| assert!(Common::get_real(&mut inst, &[99_999], &mut [0.0]).is_err()));
+    assert!(
+        has(&msgs, &["fmi2GetReal", "unknown value reference 99999"]),
+        "{msgs:?}"
+    );
+    usable_after_reset(&ctl, &mut inst);
+    let vr = ctl.vr["controller"];
+    let msgs = logged(|| assert!(Common::set_real(&mut inst, &[vr], &[1.0]).is_err()));
+    assert!(
+        has(&msgs, &["`controller`", "a String, not a Real"]),
+        "{msgs:?}"
+    );
+    usable_after_reset(&ctl, &mut inst);
+    let u1 = ctl.vr["U1"];
+    let msgs = logged(|| assert!(Common::set_real(&mut inst, &[u1], &[1.0]).is_err()));
+    assert!(
+        has(&msgs, &["`U1`", "is an output and cannot be set"]),
+        "{msgs:?}"
+    );
+    usable_after_reset(&ctl, &mut inst);
+    let lam = ctl.vr["cngftsm.position.lambda"];
+    let msgs = logged(|| assert!(Common::set_real(&mut inst, &[lam], &[12.0]).is_err()));
+    assert!(
+        has(&msgs, &["`cngftsm.position.lambda`", "fixed parameter"]),
+        "{msgs:?}"
+    );
+    usable_after_reset(&ctl, &mut inst);
+}
+
+#[test]
+fn a_wrong_guid_gives_no_instance_and_a_message() {
+    let _g = lock();
+    let ctl = Fmu::load("amsim_controller");
+    let binding = ctl.import.binding("amsim_controller").unwrap();
+    let name = CString::new("wrong").unwrap();
+    let guid = CString::new("amsim-plant-fmi2-v0").unwrap();
+    let res = CString::new("file:///nowhere").unwrap();
+    let callbacks = fmi::fmi2::CallbackFunctions::default();
+    let msgs = logged(|| {
+        let c = unsafe {
+            binding.fmi2Instantiate(
+                name.as_ptr(),
+                fmi::fmi2::binding::fmi2Type_fmi2CoSimulation,
+                guid.as_ptr(),
+                res.as_ptr(),
+                &callbacks as *const _ as _,
+                0,
+                0,
+            )
+        };
+        assert!(c.is_null(), "instantiated with a wrong GUID");
+    });
+    assert!(
+        has(&msgs, &["GUID mismatch", "amsim-plant-fmi2-v0"]),
+        "{msgs:?}"
+    );
+}
+
+#[test]
+fn nan_and_infinite_inputs_are_rejected_and_reset_recovers() {
+    let _g = lock();
+    let ctl = Fmu::load("amsim_controller");
+    let plant = Fmu::load("amsim_plant");
+    let mut inst = ctl.import.instantiate_cs("c", false, true).unwrap();
+    init(&mut inst);
+    for (name, bad) in [
+        ("theta", f64::NAN),
+        ("vz", f64::INFINITY),
+        ("x_d", f64::NEG_INFINITY),
+    ] {
+        let vr = ctl.vr[name];
+        let msgs = logged(|| assert!(Common::set_real(&mut inst, &[vr], &[bad]).is_err()));
+        assert!(
+            has(
+                &msgs,
+                &[&format!("`{name}` (value reference {vr})"), "non-finite"]
+            ),
+            "{msgs:?}"
+        );
+        // Error state: stepping is refused until reset.
+        assert!(CoSimulation::do_step(&inst, 0.0, 0.001, true).is_err());
+        usable_after_reset(&ctl, &mut inst);
+    }
+    let mut p = plant.import.instantiate_cs("p", false, true).unwrap();
+    init(&mut p);
+    let vr = plant.vr["U1"];
+    let msgs = logged(|| assert!(Common::set_real(&mut p, &[vr], &[f64::NAN]).is_err()));
+    assert!(has(&msgs, &["`U1`", "non-finite"]), "{msgs:?}");
+}
+
+#[test]
+fn bad_step_sizes_and_times_are_refused() {
+    let _g = lock();
+    let ctl = Fmu::load("amsim_controller");
+    let plant = Fmu::load("amsim_plant");
+    let mut inst = ctl.import.instantiate_cs("c", false, true).unwrap();
+    for (t, h, expect) in [
+        (0.0, 0.0, "must be positive"),
+        (0.0, -0.001, "must be positive"),
+        (0.0, f64::NAN, "must be positive"),
+        (0.0, 0.002, "differs from the sample period"),
+        (0.005, 0.001, "is not the controller's time"),
+    ] {
+        init(&mut inst);
+        let msgs = logged(|| assert!(CoSimulation::do_step(&inst, t, h, true).is_err()));
+        assert!(has(&msgs, &["fmi2DoStep", expect]), "{t} {h}: {msgs:?}");
+        Common::reset(&mut inst).unwrap();
+    }
+    usable_after_reset(&ctl, &mut inst);
+    // The plant takes whole multiples of h, nothing else.
+    let mut p = plant.import.instantiate_cs("p", false, true).unwrap();
+    init(&mut p);
+    CoSimulation::do_step(&p, 0.0, 0.01, true).expect("ten periods");
+    let msgs = logged(|| assert!(CoSimulation::do_step(&p, 0.01, 0.0015, true).is_err()));
+    assert!(has(&msgs, &["not a whole number of periods"]), "{msgs:?}");
+}
+
+#[test]
+fn invalid_parameters_are_named_at_initialization() {
+    let _g = lock();
+    let ctl = Fmu::load("amsim_controller");
+    let mut inst = ctl.import.instantiate_cs("c", false, true).unwrap();
+    Common::set_real(&mut inst, &[ctl.vr["cngftsm.position.epsilon"]], &[-0.5]).unwrap();
+    let msgs = logged(|| assert!(Common::enter_initialization_mode(&mut inst).is_err()));
+    assert!(
+        has(&msgs, &["cngftsm.position.epsilon=-0.5", "> 0"]),
+        "{msgs:?}"
+    );
+    Common::reset(&mut inst).unwrap();
+    let kind = CString::new("pid").unwrap();
+    Common::set_string(&mut inst, &[ctl.vr["controller"]], &[kind]).unwrap();
+    let msgs = logged(|| assert!(Common::enter_initialization_mode(&mut inst).is_err()));
+    assert!(has(&msgs, &["parameter controller", "\"pid\""]), "{msgs:?}");
+    Common::reset(&mut inst).unwrap();
+    let sw = CString::new("smooth").unwrap();
+    Common::set_string(&mut inst, &[ctl.vr["options.switching"]], &[sw]).unwrap();
+    let msgs = logged(|| assert!(Common::enter_initialization_mode(&mut inst).is_err()));
+    assert!(has(&msgs, &["options.switching", "smooth"]), "{msgs:?}");
+    usable_after_reset(&ctl, &mut inst);
+}
+
+#[test]
+fn unsupported_functions_log_and_leave_the_instance_alone() {
+    let _g = lock();
+    let ctl = Fmu::load("amsim_controller");
+    let mut inst = ctl.import.instantiate_cs("c", false, true).unwrap();
+    init(&mut inst);
+    let msgs = logged(|| {
+        assert!(Common::get_directional_derivative(
+            &inst,
+            &[ctl.vr["U1"]],
+            &[ctl.vr["x"]],
+            &[1.0],
+            &mut [0.0]
+        )
+        .is_err())
+    });
+    assert!(
+        has(&msgs, &["fmi2GetDirectionalDerivative", "not supported"]),
+        "{msgs:?}"
+    );
+    assert!(CoSimulation::cancel_step(&inst).is_err());
+    CoSimulation::do_step(&inst, 0.0, 0.001, true).expect("still usable");
+    assert_eq!(
+        CoSimulation::last_successful_time(&mut inst).unwrap(),
+        0.001
+    );
+}
+
+#[test]
+fn a_diverging_plant_returns_error_and_keeps_finite_outputs() {
+    let _g = lock();
+    let plant = Fmu::load("amsim_plant");
+    let ctl = Fmu::load("amsim_controller");
+    let mut p = plant.import.instantiate_cs("p", false, true).unwrap();
+    // An absurd inertia: the attitude blows up within a few steps under the paper wind.
+    Common::set_real(&mut p, &[plant.vr["plant.ix"]], &[1e-300]).unwrap();
+    init(&mut p);
+    let c = ctl.start("c", &[]);
+    let mut lp = Loop::wire(&plant, &ctl, p, c);
+    let mut failed_at = None;
+    let msgs = logged(|| {
+        for _ in 0..1000 {
+            let row = lp.exchange();
+            assert!(
+                row.values().iter().all(|v| v.is_finite()),
+                "non-finite output at {}",
+                row.t
+            );
+            let t = lp.k as f64 * lp.h;
+            if CoSimulation::do_step(&lp.plant, t, lp.h, true).is_err() {
+                failed_at = Some(lp.k);
+                break;
+            }
+            CoSimulation::do_step(&lp.ctl, t, lp.h, true).unwrap();
+            lp.k += 1;
+        }
+    });
+    let k = failed_at.expect("the plant never reported the divergence");
+    assert!(
+        has(&msgs, &["the plant diverged", "non-finite"]),
+        "{msgs:?}"
+    );
+    // The state stayed at the last finite one and further steps are refused.
+    let mut x = [0.0; 12];
+    Common::get_real(&mut lp.plant, &plant.vrs(&support::STATE), &mut x).unwrap();
+    assert!(
+        x.iter().all(|v| v.is_finite()),
+        "{x:?} after divergence at sample {k}"
+    );
+    assert!(CoSimulation::do_step(&lp.plant, k as f64 * lp.h, lp.h, true).is_err());
+}

@@ -1,0 +1,9 @@
+//! The `amsim_plant` FMU's shared library: the 34 `fmi2*` symbols for
+//! [`amsim_fmu_models::PlantFmu`]. Packaged as `binaries/linux64/amsim_plant.so` by
+//! `cargo xtask fmu`.
+
+#![warn(missing_docs)]
+
+use amsim_fmu_models::PlantFmu;
+
+amsim_fmi2::export_fmi2!(PlantFmu);
