@@ -1,0 +1,15 @@
+//! A stand-alone node executable (`amsim-ipc-node node <role> --spec FILE`), the same loop as
+//! `amsim node <role>`, so this crate's tests can run the orchestrator without the root binary.
+
+use std::process::ExitCode;
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    match amsim_ipc::node::parse_args(&args) {
+        Ok((role, spec)) => ExitCode::from(amsim_ipc::node::main_exit_code(role, &spec)),
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}

@@ -1,0 +1,35 @@
+//! The amsim closed loop as three cooperating processes — plant, observer, controller — that
+//! share state through iceoryx2 zero-copy shared memory, the way the loop runs on a vehicle's
+//! companion computer or in a hardware-in-the-loop rig.
+//!
+//! - [`payload`]: the fixed-size `#[repr(C)]` messages (measurement, estimate, command, control,
+//!   status), each with the sample index and time.
+//! - [`services`]: the service layout (pub/sub paired with event services for wake-ups;
+//!   blackboards for the latest control and status).
+//! - [`node`]: one loop per role, calling exactly the observer / control-law / plant code of the
+//!   in-process loop (MODEL.md §7), so lockstep runs are bit-identical to `amsim simulate`.
+//! - [`orchestrator`]: `amsim run` — domain per run, handshake, watchdogs, shutdown, cleanup.
+//!
+//! Waiting strategy: every node blocks on one iceoryx2 listener (never busy-polls): on this
+//! 2-core VM three spinning processes collapse. CPU placement and SCHED_FIFO are optional
+//! ([`spec::Placement`]).
+
+#![warn(missing_docs)]
+
+pub mod clock;
+pub mod domain;
+pub mod error;
+pub mod load;
+pub mod log;
+pub mod node;
+pub mod orchestrator;
+pub mod payload;
+pub mod sched;
+pub mod services;
+pub mod signals;
+pub mod spec;
+pub mod stats;
+
+pub use error::{IpcError, Result};
+pub use orchestrator::{run, RunOptions, RunOutcome, RunReport};
+pub use spec::{Mode, Placement, Role, Timing};

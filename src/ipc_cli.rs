@@ -1,0 +1,284 @@
+//! CLI glue of the multi-process runtime (crate `amsim-ipc`): `amsim run` (the orchestrator)
+//! and `amsim node {plant,observer,controller}` (one role per process).
+//!
+//! The plant node writes a binary log; this glue turns it into `<out>/<controller>.csv` with
+//! [`crate::csv`], the same writer `amsim simulate` uses, and writes `<out>/run.json`.
+
+use crate::scenario_source;
+use amsim_controller::ControllerKind;
+use amsim_ipc::spec::{Mode, Placement, Role, Timing};
+use amsim_ipc::RunOptions;
+use anyhow::{bail, Context, Result};
+use clap::{Args, ValueEnum};
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Duration;
+
+/// Pacing mode (CLI form).
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum ModeArg {
+    /// As fast as possible, each sample waits for its predecessor; bit-identical to
+    /// `amsim simulate`.
+    Lockstep,
+    /// The plant is the clock (absolute deadlines); late commands are not waited for.
+    Realtime,
+}
+
+/// A node role (CLI form).
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum RoleArg {
+    /// Plant: integrates the dynamics, paces realtime runs, writes the log.
+    Plant,
+    /// Observer: the extended state observers.
+    Observer,
+    /// Controller: the control law.
+    Controller,
+}
+
+/// `amsim run`.
+#[derive(Debug, Clone, Args)]
+pub struct RunCmd {
+    /// lockstep: as fast as possible, bit-identical to `amsim simulate`; realtime: the plant
+    /// paces the loop on the monotonic clock.
+    #[arg(long, value_enum, default_value_t = ModeArg::Lockstep)]
+    pub mode: ModeArg,
+    /// The control law (cngftsm, gftsm, cnsm, cpid, ibc).
+    #[arg(long, short, default_value = "cngftsm", value_parser = parse_controller)]
+    pub controller: ControllerKind,
+    /// Scenario: an embedded name (paper) or a TOML file.
+    #[arg(long, short)]
+    pub scenario: Option<String>,
+    /// Override one scenario key, e.g. --set simulation.duration=2 (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub overrides: Vec<String>,
+    /// Output directory (`<controller>.csv`, `run.json`).
+    #[arg(long, short, default_value = "out")]
+    pub out: PathBuf,
+    /// Realtime sample period in µs (1000 = 1 kHz).
+    #[arg(long, default_value_t = 1000)]
+    pub period_us: u64,
+    /// Realtime command deadline after each release, µs (default: half the period).
+    #[arg(long)]
+    pub deadline_us: Option<u64>,
+    /// Watchdog: silence after which a node is declared dead, ms (default 1000 in lockstep,
+    /// 100 in realtime; at most those).
+    #[arg(long)]
+    pub watchdog_ms: Option<u64>,
+    /// CPU placement: `none`, `same` (all nodes on the last CPU), `same:N`, `split`
+    /// (plant alone, observer + controller on the other CPU), or a list like
+    /// `plant=0,observer=1,controller=1`. Default: `same` (the fastest here, see the README).
+    #[arg(long, default_value = "same")]
+    pub pin: String,
+    /// Run the nodes under SCHED_FIFO at this priority (1–99) where permitted.
+    #[arg(long, value_parser = clap::value_parser!(i32).range(1..=99))]
+    pub fifo: Option<i32>,
+}
+
+/// `amsim node <role>`.
+#[derive(Debug, Clone, Args)]
+pub struct NodeCmd {
+    /// Which node.
+    #[arg(value_enum)]
+    pub role: RoleArg,
+    /// The run specification written by `amsim run`.
+    #[arg(long)]
+    pub spec: PathBuf,
+}
+
+fn parse_controller(s: &str) -> std::result::Result<ControllerKind, String> {
+    ControllerKind::from_name(s).ok_or_else(|| {
+        let names: Vec<_> = ControllerKind::ALL.iter().map(|k| k.name()).collect();
+        format!("unknown controller `{s}` (one of {})", names.join(", "))
+    })
+}
+
+/// Parse a `--pin` value for a machine with `cpus` CPUs.
+pub fn parse_pin(spec: &str, cpus: usize) -> Result<[Option<usize>; 3]> {
+    let last = cpus.saturating_sub(1);
+    let check = |c: usize| -> Result<usize> {
+        if c >= cpus {
+            bail!("--pin: CPU {c} does not exist (this machine has {cpus})");
+        }
+        Ok(c)
+    };
+    Ok(match spec {
+        "none" => [None; 3],
+        "same" => [Some(last); 3],
+        "split" if cpus >= 2 => [Some(0), Some(1), Some(1)],
+        "split" => bail!("--pin split needs two CPUs"),
+        s if s.starts_with("same:") => {
+            let c: usize = s[5..]
+                .parse()
+                .with_context(|| format!("--pin {s}: not a CPU number"))?;
+            [Some(check(c)?); 3]
+        }
+        list => {
+            let mut out = [None; 3];
+            for item in list.split(',') {
+                let (role, cpu) = item.split_once('=').with_context(|| {
+                    format!("--pin `{spec}`: expected none, same, same:N, split or role=CPU,…")
+                })?;
+                let r = Role::ALL
+                    .into_iter()
+                    .find(|r| r.name() == role.trim())
+                    .with_context(|| format!("--pin: unknown node `{role}`"))?;
+                let c: usize = cpu
+                    .trim()
+                    .parse()
+                    .with_context(|| format!("--pin {item}: not a CPU number"))?;
+                out[r.index()] = Some(check(c)?);
+            }
+            out
+        }
+    })
+}
+
+/// `amsim node <role> --spec FILE`: run one node. Exit 0 when done, 4 when its watchdog fired
+/// (upstream silent), 1 on any other failure.
+pub fn node(cmd: &NodeCmd) -> Result<ExitCode> {
+    let role = match cmd.role {
+        RoleArg::Plant => Role::Plant,
+        RoleArg::Observer => Role::Observer,
+        RoleArg::Controller => Role::Controller,
+    };
+    Ok(ExitCode::from(amsim_ipc::node::main_exit_code(
+        role, &cmd.spec,
+    )))
+}
+
+/// `amsim run`: the orchestrator. Exit 0 on success, 3 if the run diverged (like
+/// `amsim simulate`), 1 if a node failed (the partial log is still written), 130 if
+/// interrupted.
+pub fn run(cmd: &RunCmd) -> Result<ExitCode> {
+    let loaded = scenario_source::load(cmd.scenario.as_deref(), &cmd.overrides)?;
+    let mode = match cmd.mode {
+        ModeArg::Lockstep => Mode::Lockstep,
+        ModeArg::Realtime => Mode::Realtime,
+    };
+    let defaults = Timing::default_for(mode);
+    if cmd.period_us == 0 {
+        bail!("--period-us must be positive");
+    }
+    let period_ns = cmd.period_us * 1000;
+    let deadline_ns = cmd.deadline_us.map_or(period_ns / 2, |d| d * 1000);
+    if deadline_ns == 0 || deadline_ns > period_ns {
+        bail!("--deadline-us must be within (0, period]");
+    }
+    let watchdog_ns = match cmd.watchdog_ms {
+        Some(0) => bail!("--watchdog-ms must be positive"),
+        Some(ms) if ms * 1_000_000 > defaults.watchdog_ns => bail!(
+            "--watchdog-ms {ms}: at most {} ms in {} mode",
+            defaults.watchdog_ns / 1_000_000,
+            mode.name()
+        ),
+        Some(ms) => ms * 1_000_000,
+        None => defaults.watchdog_ns,
+    };
+    if mode == Mode::Realtime && watchdog_ns < 2 * period_ns {
+        bail!("--watchdog-ms must cover at least two periods");
+    }
+    let placement = Placement {
+        cpu: parse_pin(&cmd.pin, amsim_ipc::sched::available_cpus())?,
+        fifo: cmd.fifo,
+    };
+    std::fs::create_dir_all(&cmd.out).with_context(|| format!("creating {}", cmd.out.display()))?;
+    let opts = RunOptions {
+        mode,
+        controller: cmd.controller,
+        scenario: loaded.scenario,
+        out_dir: cmd.out.clone(),
+        timing: Timing {
+            period_ns,
+            deadline_ns,
+            watchdog_ns,
+        },
+        placement,
+        exe: std::env::current_exe().context("locating the amsim executable")?,
+        handshake_timeout: Duration::from_secs(20),
+    };
+    let outcome = amsim_ipc::run(&opts)?;
+    let csv_path = cmd.out.join(format!("{}.csv", cmd.controller.name()));
+    crate::csv::write_file(&csv_path, &outcome.rows)
+        .with_context(|| format!("writing {}", csv_path.display()))?;
+    let json_path = cmd.out.join("run.json");
+    let json = serde_json::to_string_pretty(&outcome.report).context("serializing run.json")?;
+    std::fs::write(&json_path, json + "\n")
+        .with_context(|| format!("writing {}", json_path.display()))?;
+
+    let r = &outcome.report;
+    if let Some(p) = &r.plant {
+        println!(
+            "{} run of {}: {} of {} samples in {:.3} s ({:.0} samples/s)",
+            mode.name(),
+            cmd.controller.label(),
+            p.rows_logged,
+            p.samples_planned,
+            p.loop_seconds,
+            p.samples_per_second
+        );
+        let s = &p.latency.sensor_to_actuator;
+        println!(
+            "sensor-to-actuator latency: p50 {:.1} µs, p99 {:.1} µs, p99.9 {:.1} µs, max {:.1} µs",
+            s.p50_us, s.p99_us, s.p999_us, s.max_us
+        );
+        if mode == Mode::Realtime {
+            println!(
+                "deadline misses: {} ({} late commands); other processes used {:.0}% of the CPUs",
+                p.deadline_misses,
+                p.late_commands,
+                r.load.others_fraction * 100.0
+            );
+        }
+    }
+    println!(
+        "outputs written to {} and {}",
+        csv_path.display(),
+        json_path.display()
+    );
+    if r.files_left > 0 {
+        tracing::warn!(
+            files = r.files_left,
+            "shared-memory files of this run remain"
+        );
+    }
+    if let Some(f) = &r.failure {
+        eprintln!(
+            "error: {f}; the {} rows logged until then are in {}",
+            outcome.rows.len(),
+            csv_path.display()
+        );
+        return Ok(ExitCode::FAILURE);
+    }
+    if r.interrupted {
+        eprintln!(
+            "interrupted; the {} rows logged until then are written",
+            outcome.rows.len()
+        );
+        return Ok(ExitCode::from(130));
+    }
+    if let Some(d) = r.plant.as_ref().and_then(|p| p.divergence.as_ref()) {
+        eprintln!(
+            "error: {} {d}; the rows up to then are written",
+            cmd.controller.label()
+        );
+        return Ok(ExitCode::from(3));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pin_specs_parse_and_bad_ones_are_rejected() {
+        assert_eq!(parse_pin("none", 2).unwrap(), [None; 3]);
+        assert_eq!(parse_pin("same", 2).unwrap(), [Some(1); 3]);
+        assert_eq!(parse_pin("same:0", 2).unwrap(), [Some(0); 3]);
+        assert_eq!(parse_pin("split", 2).unwrap(), [Some(0), Some(1), Some(1)]);
+        assert_eq!(parse_pin("observer=1", 2).unwrap(), [None, Some(1), None]);
+        assert!(parse_pin("same:7", 2).is_err());
+        assert!(parse_pin("pilot=0", 2).is_err());
+        assert!(parse_pin("bogus", 2).is_err());
+    }
+}

@@ -1,0 +1,221 @@
+//! End-to-end tests of `amsim run` (the multi-process loop over iceoryx2): lockstep CSVs equal
+//! `amsim simulate`'s byte for byte for every controller; SIGINT shuts the run down cleanly;
+//! a SIGKILLed node makes the run fail naming it; bad options are rejected. Every test checks
+//! that no shared-memory file of the run remains.
+
+use amsim_controller::{simulate, ControllerKind, Scenario};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+fn amsim() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_amsim"))
+}
+
+fn output(args: &[&str]) -> Output {
+    amsim().args(args).output().expect("amsim runs")
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("amsim-ipc-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn run_json(out: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap()
+}
+
+/// Assert nothing of the run whose report is `json` is left in /dev/shm or its root.
+fn assert_no_leftovers(json: &serde_json::Value) {
+    let prefix = json["domain_prefix"].as_str().unwrap();
+    assert!(prefix.starts_with("amsim"), "{prefix}");
+    let shm: Vec<_> = std::fs::read_dir("/dev/shm")
+        .unwrap()
+        .flatten()
+        .filter(|e| e.file_name().to_string_lossy().starts_with(prefix))
+        .collect();
+    assert!(shm.is_empty(), "left in /dev/shm: {shm:?}");
+    let root = std::env::temp_dir()
+        .join("amsim-iceoryx2")
+        .join(prefix.trim_end_matches('_'));
+    assert!(!root.exists(), "{} remains", root.display());
+    assert_eq!(json["files_left"], 0);
+}
+
+/// Wait until the run under `out` has logged a few hundred rows.
+fn wait_until_running(out: &Path, child: &mut Child) {
+    let start = Instant::now();
+    while start.elapsed() < Duration::from_secs(60) {
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the run ended too early"
+        );
+        for e in std::fs::read_dir(out).unwrap().flatten() {
+            if std::fs::metadata(e.path().join("plant.log")).is_ok_and(|m| m.len() > 300 * 344) {
+                return;
+            }
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    panic!("the run never got going");
+}
+
+fn node_pid(role: &str, out: &Path) -> u32 {
+    let marker = out.to_string_lossy().into_owned();
+    for e in std::fs::read_dir("/proc").unwrap().flatten() {
+        let Ok(pid) = e.file_name().to_string_lossy().parse::<u32>() else {
+            continue;
+        };
+        let Ok(cmd) = std::fs::read(format!("/proc/{pid}/cmdline")) else {
+            continue;
+        };
+        let args: Vec<String> = cmd
+            .split(|b| *b == 0)
+            .map(|a| String::from_utf8_lossy(a).into_owned())
+            .collect();
+        if args.len() >= 5 && args[1] == "node" && args[2] == role && args[4].contains(&marker) {
+            return pid;
+        }
+    }
+    panic!("no {role} node for {marker}");
+}
+
+fn kill(signal: &str, pid: u32) {
+    let st = Command::new("kill")
+        .args([signal, &pid.to_string()])
+        .status()
+        .unwrap();
+    assert!(st.success());
+}
+
+#[test]
+fn lockstep_csv_equals_simulate_csv_byte_for_byte_for_every_controller() {
+    let dir = temp_dir("identity");
+    let sim = dir.join("sim");
+    // `compare` is `simulate` for all five controllers at once (the same code path).
+    let o = output(&["compare", "-o", sim.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for kind in ControllerKind::ALL {
+        let out = dir.join(kind.name());
+        let o = output(&["run", "-c", kind.name(), "-o", out.to_str().unwrap()]);
+        assert!(
+            o.status.success(),
+            "{kind}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let file = format!("{}.csv", kind.name());
+        let a = std::fs::read(sim.join(&file)).unwrap();
+        let b = std::fs::read(out.join(&file)).unwrap();
+        assert_eq!(a.len(), b.len(), "{kind}: CSV sizes differ");
+        assert!(a == b, "{kind}: CSVs differ");
+        let json = run_json(&out);
+        assert_eq!(json["mode"], "lockstep");
+        assert_eq!(json["plant"]["rows_logged"], 50_001);
+        assert_no_leftovers(&json);
+    }
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
+fn sigint_to_the_orchestrator_stops_every_node_and_keeps_a_valid_partial_csv() {
+    let out = temp_dir("sigint");
+    let mut child = amsim()
+        .args(["run", "-o", out.to_str().unwrap()])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    wait_until_running(&out, &mut child);
+    kill("-INT", child.id());
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(130),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let rows = amsim::csv::read_file(&out.join("cngftsm.csv")).unwrap();
+    assert!(rows.len() >= 300 && rows.len() < 50_001, "{}", rows.len());
+    let want = simulate(&Scenario::paper(), ControllerKind::Cngftsm).rows;
+    for (i, (a, b)) in rows.iter().zip(&want).enumerate() {
+        assert!(
+            a.values()
+                .iter()
+                .zip(b.values().iter())
+                .all(|(x, y)| x.to_bits() == y.to_bits()),
+            "row {i}"
+        );
+    }
+    let json = run_json(&out);
+    assert_eq!(json["interrupted"], true);
+    for n in json["nodes"].as_array().unwrap() {
+        assert_eq!(n["exit"], "exited normally", "{n}");
+    }
+    assert_no_leftovers(&json);
+    std::fs::remove_dir_all(out).unwrap();
+}
+
+#[test]
+fn a_sigkilled_node_fails_the_run_with_its_name_and_a_valid_partial_csv() {
+    let out = temp_dir("sigkill");
+    let mut child = amsim()
+        .args(["run", "-c", "cnsm", "-o", out.to_str().unwrap()])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    wait_until_running(&out, &mut child);
+    kill("-KILL", node_pid("observer", &out));
+    let o = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("node `observer`") && stderr.contains("SIGKILL"),
+        "{stderr}"
+    );
+    let rows = amsim::csv::read_file(&out.join("cnsm.csv")).unwrap();
+    assert!(rows.len() >= 300 && rows.len() < 50_001, "{}", rows.len());
+    let json = run_json(&out);
+    assert_eq!(json["failure"]["node"], "observer");
+    assert_no_leftovers(&json);
+    std::fs::remove_dir_all(out).unwrap();
+}
+
+#[test]
+fn bad_run_options_are_rejected_with_a_clear_message() {
+    let dir = temp_dir("bad");
+    let out = dir.to_str().unwrap();
+    for (args, needle) in [
+        (vec!["run", "--pin", "same:99", "-o", out], "does not exist"),
+        (vec!["run", "--pin", "wing=0", "-o", out], "unknown node"),
+        (vec!["run", "-c", "lqr", "-o", out], "unknown controller"),
+        (
+            vec![
+                "run",
+                "--mode",
+                "realtime",
+                "--watchdog-ms",
+                "500",
+                "-o",
+                out,
+            ],
+            "at most 100 ms",
+        ),
+        (
+            vec!["run", "--deadline-us", "2000", "-o", out],
+            "--deadline-us",
+        ),
+        (
+            vec!["run", "--set", "simulation.h=-1", "-o", out],
+            "simulation.h",
+        ),
+    ] {
+        let o = output(&args);
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success(), "{args:?}");
+        assert!(stderr.contains(needle), "{args:?}: {stderr}");
+    }
+    std::fs::remove_dir_all(dir).unwrap();
+}
