@@ -3,7 +3,9 @@
 
 #![warn(missing_docs)]
 
+pub mod bench_cli;
 pub mod csv;
+pub mod ipc_cli;
 pub mod plots;
 pub mod scenario_source;
 pub mod study;

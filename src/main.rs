@@ -39,6 +39,14 @@ enum Command {
     /// Scenario files.
     #[command(subcommand)]
     Scenario(ScenarioCommand),
+    /// Run the closed loop as three processes (plant, observer, controller) over iceoryx2
+    /// shared memory.
+    Run(amsim::ipc_cli::RunCmd),
+    /// One node of `amsim run` (started by it; needs the run's --spec file).
+    Node(amsim::ipc_cli::NodeCmd),
+    /// Benchmarks (`amsim bench ipc`: IPC latency of iceoryx2 against sockets).
+    #[command(subcommand)]
+    Bench(amsim::bench_cli::BenchCmd),
 }
 
 #[derive(Subcommand)]
@@ -137,6 +145,9 @@ fn main() -> ExitCode {
     })) {
         Command::Compare(args) => run_study(&args, &ControllerKind::ALL),
         Command::Simulate { controller, run } => run_study(&run, &[controller.into()]),
+        Command::Run(cmd) => amsim::ipc_cli::run(&cmd),
+        Command::Node(cmd) => amsim::ipc_cli::node(&cmd),
+        Command::Bench(cmd) => amsim::bench_cli::run(&cmd),
         Command::Scenario(ScenarioCommand::Show { name }) => {
             match amsim_controller::scenario::embedded(&name) {
                 Some(text) => {

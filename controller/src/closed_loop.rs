@@ -12,6 +12,7 @@ use crate::reference::ReferenceConfig;
 use crate::sample::Sample;
 use crate::scenario::Scenario;
 use crate::signals::{Command, Estimates, LawDiagnostics, Measurement, ReferenceSample};
+use crate::trig::AttitudeTrig;
 use amsim_plant::dynamics::thrust_x;
 use amsim_plant::{Plant, State};
 
@@ -77,9 +78,13 @@ impl ControllerStack {
     /// interval (ignored at the first sample).
     #[inline]
     pub fn sample(&mut self, meas: &Measurement, applied: &Command) -> ControllerOutput {
-        let estimates = self.observer.update(meas, applied);
+        // Both pieces need the measured attitude's sines and cosines: compute them once.
+        let trig = AttitudeTrig::of(meas.state.angles());
+        let estimates = self.observer.update_with_trig(meas, applied, &trig);
         let reference = self.reference.at(meas.t);
-        let (command, diagnostics) = self.law.compute(meas, &estimates, &reference);
+        let (command, diagnostics) = self
+            .law
+            .compute_with_trig(meas, &estimates, &reference, &trig);
         ControllerOutput {
             reference,
             estimates,

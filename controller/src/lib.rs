@@ -19,6 +19,7 @@ pub mod reference;
 pub mod sample;
 pub mod scenario;
 pub mod signals;
+pub mod trig;
 
 pub use closed_loop::{simulate, ClosedLoop, ControllerStack, Divergence, PlantStack, RunLog};
 pub use law::ControllerKind;

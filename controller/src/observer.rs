@@ -11,6 +11,7 @@ use crate::discretize::zoh2;
 use crate::gains::ObserverGains;
 use crate::options::EsoInput;
 use crate::signals::{Command, Estimates, Measurement};
+use crate::trig::AttitudeTrig;
 use amsim_plant::PlantParams;
 
 /// One discretised two-state ESO channel.
@@ -92,7 +93,30 @@ impl Observer {
     /// Advance the estimates to the time of `meas`, given the command `applied` that was held
     /// over the interval ending there. The first call only records that the loop started: the
     /// initial estimates are zero at t_0.
+    #[inline]
     pub fn update(&mut self, meas: &Measurement, applied: &Command) -> Estimates {
+        self.advance(meas, applied, || AttitudeTrig::of(meas.state.angles()))
+    }
+
+    /// [`Observer::update`] with the sines and cosines of the measured angles already computed
+    /// (`trig` must be `AttitudeTrig::of(meas.state.angles())`); same result, bit for bit.
+    #[inline]
+    pub fn update_with_trig(
+        &mut self,
+        meas: &Measurement,
+        applied: &Command,
+        trig: &AttitudeTrig,
+    ) -> Estimates {
+        self.advance(meas, applied, || *trig)
+    }
+
+    #[inline]
+    fn advance(
+        &mut self,
+        meas: &Measurement,
+        applied: &Command,
+        trig: impl FnOnce() -> AttitudeTrig,
+    ) -> Estimates {
         if !self.started {
             self.started = true;
             return self.estimates();
@@ -103,10 +127,10 @@ impl Observer {
         let w = s.rates();
         let virt = match self.input {
             EsoInput::Realized => {
-                let [phi, theta, psi] = s.angles();
-                let (sphi, cphi) = phi.sin_cos();
-                let (sth, cth) = theta.sin_cos();
-                let (spsi, cpsi) = psi.sin_cos();
+                let AttitudeTrig {
+                    sin: [sphi, sth, spsi],
+                    cos: [cphi, cth, cpsi],
+                } = trig();
                 let a = applied.u[0] / m.m;
                 [
                     a * (cphi * sth * cpsi + sphi * spsi),

@@ -54,7 +54,12 @@ impl State {
         [self.0[P], self.0[Q], self.0[R]]
     }
     /// The first non-finite component, by name, if any.
+    #[inline]
     pub fn first_non_finite(&self) -> Option<&'static str> {
+        // Branch-free check first (the common case), the search only on failure.
+        if self.0.iter().fold(true, |ok, v| ok & v.is_finite()) {
+            return None;
+        }
         self.0
             .iter()
             .position(|v| !v.is_finite())

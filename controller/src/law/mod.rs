@@ -20,6 +20,7 @@ pub mod surface;
 use crate::gains::AllGains;
 use crate::options::{DesiredRate, Options, U4Scaling};
 use crate::signals::{Command, Estimates, LawDiagnostics, Measurement, ReferenceSample};
+use crate::trig::AttitudeTrig;
 use amsim_plant::PlantParams;
 use inversion::{desired_angles, force_pitch, force_pitch_rate};
 use serde::{Deserialize, Serialize};
@@ -110,10 +111,19 @@ pub struct LawState {
     pub tilt_guard_hits: u64,
 }
 
-#[derive(Debug, Clone, Copy)]
+/// Which position law runs.
+///
+/// The laws' parameters live in separate fields of [`ControlLaw`], not in the variants: with a
+/// data-carrying enum the optimiser may hoist one variant's arithmetic (e.g. a division of two
+/// of its fields) above the match and run it on another variant's bytes. Reinterpreted `u32`
+/// exponents are subnormal floats, and each such operation then costs a microcode assist of
+/// ~150 cycles: a layout change of `Cnsm` once made every CNGFTSM step 40 ns slower that way
+/// (confirmed by the slowdown vanishing under denormals-are-zero). With separate fields any
+/// speculated arithmetic sees that law's own, normal parameters. No result depends on this.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum PositionLaw {
-    Ngftsm(Ngftsm),
-    Cnsm(Cnsm),
+    Ngftsm,
+    Cnsm,
     Pid,
     Ibc,
 }
@@ -127,8 +137,35 @@ pub struct ControlLaw {
     options: Options,
     h: f64,
     position: PositionLaw,
+    position_smc: Ngftsm,
+    position_cnsm: Cnsm,
     attitude_smc: Ngftsm,
     state: LawState,
+    /// Last force-law pitch, keyed by the exact bits of F_d (constant after the ramp).
+    force_pitch: ForcePitchCache,
+}
+
+/// `(θ_d, sin θ_d)` of the force law for the last F_d seen. A memo of a pure function of F_d
+/// and the fixed controller model: it only skips repeated work and can never change a result,
+/// so it is not part of [`LawState`].
+#[derive(Debug, Clone, Copy, Default)]
+struct ForcePitchCache(Option<(u64, f64, f64)>);
+
+impl ForcePitchCache {
+    /// `(θ_d, sin θ_d)` with θ_d = atan(F_d / (m g)), eq. (5).
+    #[inline]
+    fn get(&mut self, force: f64, m: f64, g: f64) -> (f64, f64) {
+        let bits = force.to_bits();
+        match self.0 {
+            Some((b, theta, sin)) if b == bits => (theta, sin),
+            _ => {
+                let theta = force_pitch(force, m, g);
+                let sin = theta.sin();
+                self.0 = Some((bits, theta, sin));
+                (theta, sin)
+            }
+        }
+    }
 }
 
 impl ControlLaw {
@@ -142,12 +179,9 @@ impl ControlLaw {
     ) -> Self {
         let sw = options.switching;
         let der = options.surface_derivative;
-        let pos_smc = Ngftsm::new(gains.cngftsm.position, sw, der);
         let position = match kind {
-            ControllerKind::Cngftsm | ControllerKind::Gftsm => PositionLaw::Ngftsm(pos_smc),
-            ControllerKind::Cnsm => {
-                PositionLaw::Cnsm(Cnsm::new(gains.cnsm, gains.cngftsm.position, sw))
-            }
+            ControllerKind::Cngftsm | ControllerKind::Gftsm => PositionLaw::Ngftsm,
+            ControllerKind::Cnsm => PositionLaw::Cnsm,
             ControllerKind::Cpid => PositionLaw::Pid,
             ControllerKind::Ibc => PositionLaw::Ibc,
         };
@@ -158,8 +192,11 @@ impl ControlLaw {
             options: *options,
             h,
             position,
+            position_smc: Ngftsm::new(gains.cngftsm.position, sw, der),
+            position_cnsm: Cnsm::new(gains.cnsm, gains.cngftsm.position, sw),
             attitude_smc: Ngftsm::new(gains.cngftsm.attitude, sw, der),
             state: LawState::default(),
+            force_pitch: ForcePitchCache::default(),
         }
     }
 
@@ -180,9 +217,9 @@ impl ControlLaw {
 
     #[inline]
     fn position_bracket(&self, i: usize, e: f64, de: f64) -> (f64, f64) {
-        match &self.position {
-            PositionLaw::Ngftsm(l) => l.bracket(e, de),
-            PositionLaw::Cnsm(l) => l.bracket(e, de),
+        match self.position {
+            PositionLaw::Ngftsm => self.position_smc.bracket(e, de),
+            PositionLaw::Cnsm => self.position_cnsm.bracket(e, de),
             PositionLaw::Pid => pid(&self.gains.cpid.position, e, de, self.state.integral[i]),
             PositionLaw::Ibc => ibc(&self.gains.ibc.position, e, de, self.state.integral[i]),
         }
@@ -200,11 +237,39 @@ impl ControlLaw {
     }
 
     /// The command for measurement `meas`, estimates `est` and references `r`.
+    #[inline]
     pub fn compute(
         &mut self,
         meas: &Measurement,
         est: &Estimates,
         r: &ReferenceSample,
+    ) -> (Command, LawDiagnostics) {
+        let [phi, theta, _] = meas.state.angles();
+        self.compute_tilted(meas, est, r, [phi.cos(), theta.cos()])
+    }
+
+    /// [`ControlLaw::compute`] with the sines and cosines of the measured angles already
+    /// computed (`trig` must be `AttitudeTrig::of(meas.state.angles())`); same result, bit for
+    /// bit.
+    #[inline]
+    pub fn compute_with_trig(
+        &mut self,
+        meas: &Measurement,
+        est: &Estimates,
+        r: &ReferenceSample,
+        trig: &AttitudeTrig,
+    ) -> (Command, LawDiagnostics) {
+        self.compute_tilted(meas, est, r, [trig.cos[0], trig.cos[1]])
+    }
+
+    /// The law, given `[cos φ, cos θ]` of the measured angles.
+    #[inline]
+    fn compute_tilted(
+        &mut self,
+        meas: &Measurement,
+        est: &Estimates,
+        r: &ReferenceSample,
+        cos_phi_theta: [f64; 2],
     ) -> (Command, LawDiagnostics) {
         let m = self.model;
         let st = &meas.state;
@@ -234,7 +299,7 @@ impl ControlLaw {
             let gravity = if i == 2 { m.g } else { 0.0 };
             virt[i] = drag * vel[i] + gravity - (d_m[i] + v);
         }
-        let tilt = ang[0].cos() * ang[1].cos();
+        let tilt = cos_phi_theta[0] * cos_phi_theta[1];
         let tilt = if tilt < TILT_GUARD {
             self.state.tilt_guard_hits += 1;
             TILT_GUARD
@@ -242,11 +307,15 @@ impl ControlLaw {
             tilt
         };
         let u1 = m.m * virt[2] / tilt;
-        let force_theta = r.force_mode.then(|| force_pitch(r.force, m.m, m.g));
+        let force_pitch = r
+            .force_mode
+            .then(|| self.force_pitch.get(r.force, m.m, m.g));
+        let force_theta = force_pitch.map(|(theta, _)| theta);
         let (phi_d, theta_d) =
             desired_angles(self.options.angle_inversion, m.m, u1, virt, force_theta);
-        if r.force_mode {
-            virt[0] = u1 * phi_d.cos() * theta_d.sin() / m.m;
+        if let Some((_, sin_theta_d)) = force_pitch {
+            // In force mode θ_d is the force law's pitch, so this is sin θ_d.
+            virt[0] = u1 * phi_d.cos() * sin_theta_d / m.m;
         }
         let desired = [phi_d, theta_d, r.psi];
 
