@@ -54,12 +54,25 @@ pub fn run(ctx: &mut Context) -> Result<()> {
             if ring[slot].is_none_or(|m| m.k != est.k) {
                 drain(&mut ring)?; // the measurement may have landed after the first drain
             }
+            if lockstep && ring[slot].is_none_or(|m| m.k != est.k) {
+                // The plant hands a measurement to its subscribers one after the other, so the
+                // observer's estimate can overtake the controller's copy (seen once in
+                // 200 000 samples). That copy is in flight and no wake-up announces it: yield
+                // to the plant until it lands, bounded by the watchdog.
+                let since = Instant::now();
+                while ring[slot].is_none_or(|m| m.k != est.k) && since.elapsed() < watchdog {
+                    std::thread::yield_now();
+                    drain(&mut ring)?;
+                }
+            }
             let Some(m) = ring[slot].filter(|m| m.k == est.k) else {
                 if lockstep {
-                    return Err(IpcError::Spec(format!(
-                        "controller: estimate of sample {} arrived without its measurement",
-                        est.k
-                    )));
+                    return Err(IpcError::Watchdog {
+                        role: Role::Controller,
+                        waiting_for: "the measurement that matches the observer's estimate",
+                        timeout_ms: watchdog.as_millis() as u64,
+                        after: est.k,
+                    });
                 }
                 skipped += 1;
                 continue;
