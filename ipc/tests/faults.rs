@@ -39,7 +39,7 @@ fn kill_mid_run(role: Role, mode: Mode, sig: i32) {
             break outcome;
         }
         assert!(
-            mode == Mode::Realtime && attempt < 3,
+            mode == Mode::Realtime && attempt < 5,
             "the run ended before the fault: {:?}",
             outcome.report.failure
         );

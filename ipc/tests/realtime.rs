@@ -14,7 +14,7 @@ fn a_short_realtime_run_completes_with_its_statistics() {
     let sc = scenario(2.0);
     let want = reference(&sc, ControllerKind::Cngftsm);
     // A machine-wide stall longer than the 100 ms watchdog (seen on this shared VM under load)
-    // stops a realtime run by design; report such an attempt and retry (at most three).
+    // stops a realtime run by design; report such an attempt and retry (at most five).
     let mut attempt = 0;
     let outcome = loop {
         attempt += 1;
@@ -26,7 +26,7 @@ fn a_short_realtime_run_completes_with_its_statistics() {
         ))
         .unwrap();
         match &o.report.failure {
-            Some(f) if attempt < 3 && f_is_watchdog(&o) => {
+            Some(f) if attempt < 5 && f_is_watchdog(&o) => {
                 eprintln!("attempt {attempt}: stopped by a stall: {f}");
             }
             _ => break o,
