@@ -100,7 +100,7 @@ impl Observer {
 
     /// [`Observer::update`] with the sines and cosines of the measured angles already computed
     /// (`trig` must be `AttitudeTrig::of(meas.state.angles())`); same result, bit for bit.
-    #[inline]
+    #[inline(always)]
     pub fn update_with_trig(
         &mut self,
         meas: &Measurement,
@@ -110,7 +110,7 @@ impl Observer {
         self.advance(meas, applied, || *trig)
     }
 
-    #[inline]
+    #[inline(always)]
     fn advance(
         &mut self,
         meas: &Measurement,

@@ -67,7 +67,7 @@ impl Plant {
     }
 
     /// Integrate from `t` over `h` with the input `u` held.
-    #[inline]
+    #[inline(always)]
     pub fn advance(&mut self, t: f64, h: f64, u: &Input) {
         let par = self.params;
         let profile = &self.disturbance;

@@ -251,7 +251,7 @@ impl ControlLaw {
     /// [`ControlLaw::compute`] with the sines and cosines of the measured angles already
     /// computed (`trig` must be `AttitudeTrig::of(meas.state.angles())`); same result, bit for
     /// bit.
-    #[inline]
+    #[inline(always)]
     pub fn compute_with_trig(
         &mut self,
         meas: &Measurement,
@@ -263,7 +263,7 @@ impl ControlLaw {
     }
 
     /// The law, given `[cos φ, cos θ]` of the measured angles.
-    #[inline]
+    #[inline(always)]
     fn compute_tilted(
         &mut self,
         meas: &Measurement,
