@@ -59,16 +59,23 @@ impl<M: Model> Instance<M> {
     }
 
     /// Check that a function whose allowed states are `allowed` may be called now.
+    #[inline]
     pub fn check_state(&self, allowed: Mask) -> Result<(), Failure> {
         if self.lifecycle.permits(allowed) {
             Ok(())
         } else {
-            Err(Failure::Rejected(format!(
-                "not allowed in state {}; allowed in: {}",
-                self.lifecycle.name(),
-                allowed.names()
-            )))
+            Err(self.not_allowed(allowed))
         }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn not_allowed(&self, allowed: Mask) -> Failure {
+        Failure::Rejected(format!(
+            "not allowed in state {}; allowed in: {}",
+            self.lifecycle.name(),
+            allowed.names()
+        ))
     }
 
     /// `fmi2Reset`: every variable back to its start value, life cycle to `instantiated`.
@@ -83,7 +90,18 @@ impl<M: Model> Instance<M> {
     /// The variable with value reference `vr` and type `ty`.
     #[inline]
     pub fn variable(vr: u32, ty: VarType) -> Result<&'static Variable<M>, Failure> {
-        match M::variables().get(vr as usize) {
+        Self::variable_of(vr, ty, M::variables().get(vr as usize))
+    }
+
+    /// [`Instance::variable`] for an already looked-up table entry `found` (the entry at `vr`,
+    /// if any).
+    #[inline]
+    pub fn variable_of(
+        vr: u32,
+        ty: VarType,
+        found: Option<&'static Variable<M>>,
+    ) -> Result<&'static Variable<M>, Failure> {
+        match found {
             Some(var) if var.var_type() == ty => Ok(var),
             found => Err(wrong_variable(vr, ty, found)),
         }

@@ -26,6 +26,7 @@ pub enum Lifecycle {
 }
 
 impl Lifecycle {
+    #[inline]
     const fn bit(self) -> u8 {
         match self {
             Self::Instantiated => 1,
@@ -39,6 +40,7 @@ impl Lifecycle {
     }
 
     /// Whether a function with mask `allowed` may be called now.
+    #[inline]
     pub fn permits(self, allowed: Mask) -> bool {
         allowed.0 & self.bit() != 0
     }

@@ -108,7 +108,9 @@ impl Logger {
         self.emit(status, category, message);
     }
 
-    /// Log a call trace line (category `logCalls`, if enabled).
+    /// Log a call trace line (category `logCalls`, if enabled); the message is only formatted
+    /// when it is emitted.
+    #[inline]
     pub fn call(&self, message: impl FnOnce() -> String) {
         if self.enabled(LOG_CALLS) {
             self.emit(Fmi2Status::Ok, LOG_CALLS, &message());

@@ -6,7 +6,7 @@ use crate::instance::{Failure, Instance};
 use crate::lifecycle as lc;
 use crate::model::Model;
 use crate::types::*;
-use crate::variable::{Access, VarType};
+use crate::variable::{Access, VarType, Variable};
 use std::ffi::CString;
 
 /// Check the array arguments of a get/set call and return them as slices.
@@ -129,26 +129,27 @@ macro_rules! setter {
             unsafe {
                 guard::<M>(c, $name, lc::SET_VALUES, |inst| {
                     let (vrs, input) = arrays(vr, n, value)?;
+                    let vars = M::variables();
                     // First pass: check everything; second pass: store (nothing is stored if
-                    // any value is refused).
+                    // any value is refused). The value reference indexes the table directly.
                     for (i, &r) in vrs.iter().enumerate() {
-                        let var = Instance::<M>::variable(r, VarType::$vt)?;
+                        let var = match vars.get(r as usize) {
+                            Some(var @ Variable { access: Access::$vt { set: Some(_), .. }, .. }) => var,
+                            found => return Err(unsettable(inst, r, VarType::$vt, found)),
+                        };
                         inst.check_settable(var, r)?;
-                        if !matches!(&var.access, Access::$vt { set: Some(_), .. }) {
-                            return Err(Failure::Error(format!(
-                                "`{}` (value reference {r}) cannot be set",
-                                var.name
-                            )));
-                        }
                         #[allow(clippy::redundant_closure_call)]
                         let v = ($conv)(input.add(i).read());
                         #[allow(clippy::redundant_closure_call)]
-                        ($check)(&v).map_err(|e: String| {
-                            Failure::Error(format!("`{}` (value reference {r}): {e}", var.name))
-                        })?;
+                        if let Err(e) = ($check)(&v) {
+                            return Err(bad_value(var.name, r, e));
+                        }
                     }
                     for (i, &r) in vrs.iter().enumerate() {
-                        if let Access::$vt { set: Some(set), .. } = &M::variables()[r as usize].access {
+                        // Checked above: every `r` is a settable variable of this type.
+                        if let Some(Variable { access: Access::$vt { set: Some(set), .. }, .. }) =
+                            vars.get(r as usize)
+                        {
                             #[allow(clippy::redundant_closure_call)]
                             set(&mut inst.model, r, ($conv)(input.add(i).read()));
                         }
@@ -158,6 +159,36 @@ macro_rules! setter {
             }
         }
     };
+}
+
+/// Why value reference `r` cannot be set as a `ty` (unknown, another type, not settable now,
+/// or read-only), with the messages of the checks in their documented order.
+#[cold]
+#[inline(never)]
+fn unsettable<M: Model>(
+    inst: &Instance<M>,
+    r: u32,
+    ty: VarType,
+    found: Option<&'static Variable<M>>,
+) -> Failure {
+    let var = match Instance::<M>::variable_of(r, ty, found) {
+        Err(f) => return f,
+        Ok(var) => var,
+    };
+    if let Err(f) = inst.check_settable(var, r) {
+        return f;
+    }
+    Failure::Error(format!(
+        "`{}` (value reference {r}) cannot be set",
+        var.name
+    ))
+}
+
+/// A refused value of `name` (value reference `r`).
+#[cold]
+#[inline(never)]
+fn bad_value(name: &str, r: u32, e: String) -> Failure {
+    Failure::Error(format!("`{name}` (value reference {r}): {e}"))
 }
 
 setter!(

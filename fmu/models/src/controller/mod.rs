@@ -201,19 +201,26 @@ impl ControllerFmu {
 }
 
 /// Whether the command and every diagnostic are finite (`x · 0` is 0 exactly for finite `x`).
+/// Plain array loops: a chained iterator compiles to a jump table per element here.
 #[inline]
 fn all_finite(o: &ControllerOutput) -> bool {
     let c = &o.command;
     let e = &o.estimates;
     let d = &o.diagnostics;
     let mut acc = d.phi_d * 0.0 + d.theta_d * 0.0;
-    for v in
-        c.u.iter()
-            .chain(&c.virt)
-            .chain(&e.d_m)
-            .chain(&e.l)
-            .chain(&d.s)
-    {
+    for v in c.u {
+        acc += v * 0.0;
+    }
+    for v in c.virt {
+        acc += v * 0.0;
+    }
+    for v in e.d_m {
+        acc += v * 0.0;
+    }
+    for v in e.l {
+        acc += v * 0.0;
+    }
+    for v in d.s {
         acc += v * 0.0;
     }
     acc == 0.0
@@ -287,15 +294,15 @@ impl Model for ControllerFmu {
                 "communicationStepSize {step} s differs from the sample period simulation.h = {h} s: the controller samples once per step"
             )));
         }
-        if self
-            .running()
-            .map_err(StepError::Rejected)?
-            .published
-            .is_none()
-        {
+        if run.published.is_none() {
             self.compute().map_err(StepError::Rejected)?;
         }
-        let run = self.running().map_err(StepError::Rejected)?;
+        // `compute` leaves `run` built (it fails otherwise), so this does not rebuild.
+        let Some(run) = self.run.as_mut() else {
+            return Err(StepError::Rejected(
+                "the controller is not initialized".to_string(),
+            ));
+        };
         let command = match (&run.published, run.published_finite) {
             (Some(o), true) => o.command,
             _ => return Err(StepError::Diverged(run.divergence())),
