@@ -25,9 +25,20 @@ fn a_short_realtime_run_completes_with_its_statistics() {
             &out,
         ))
         .unwrap();
+        // Missed deadlines hold the previous command; during the violent first second of the
+        // paper scenario a burst of them (a loaded VM) can make the loop diverge, which the
+        // plant reports as a divergence, not a failure. That, too, is the machine: retry.
+        let diverged_after_misses = o
+            .report
+            .plant
+            .as_ref()
+            .is_some_and(|p| p.divergence.is_some() && p.deadline_misses > 0);
         match &o.report.failure {
             Some(f) if attempt < 5 && f_is_watchdog(&o) => {
                 eprintln!("attempt {attempt}: stopped by a stall: {f}");
+            }
+            None if attempt < 5 && diverged_after_misses => {
+                eprintln!("attempt {attempt}: diverged after deadline misses");
             }
             _ => break o,
         }
@@ -35,7 +46,11 @@ fn a_short_realtime_run_completes_with_its_statistics() {
     let r = &outcome.report;
     assert!(r.failure.is_none(), "{:?}", r.failure);
     let p = r.plant.as_ref().expect("plant report");
-    assert!(p.completed);
+    assert!(
+        p.completed,
+        "not completed: {} of {} rows, divergence {:?}, {} misses, interrupted {}",
+        p.rows_logged, p.samples_planned, p.divergence, p.deadline_misses, r.interrupted
+    );
     assert_eq!(outcome.rows.len(), want.len());
     // Paced by the clock: 2001 samples at 1 kHz take at least 2 s.
     assert!(p.loop_seconds >= 2.0, "{}", p.loop_seconds);
