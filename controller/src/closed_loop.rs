@@ -168,19 +168,26 @@ impl PlantStack {
         }
     }
 
+    /// Fails if the command computed at sample `k` is not finite (naming the first bad input).
+    #[inline(always)]
+    pub fn check_command(&self, k: u64, cmd: &Command) -> Result<(), Divergence> {
+        const INPUTS: [&str; 4] = ["U1", "U2", "U3", "U4"];
+        match cmd.u.iter().position(|v| !v.is_finite()) {
+            Some(i) => Err(Divergence {
+                t: self.time(k),
+                k,
+                channel: INPUTS[i],
+            }),
+            None => Ok(()),
+        }
+    }
+
     /// Step 4: integrate over [t_k, t_k + h] with `cmd` held. Fails if the command or the new
     /// state is not finite.
     #[inline(always)]
     pub fn advance(&mut self, k: u64, cmd: &Command) -> Result<(), Divergence> {
+        self.check_command(k, cmd)?;
         let t = self.time(k);
-        const INPUTS: [&str; 4] = ["U1", "U2", "U3", "U4"];
-        if let Some(i) = cmd.u.iter().position(|v| !v.is_finite()) {
-            return Err(Divergence {
-                t,
-                k,
-                channel: INPUTS[i],
-            });
-        }
         self.plant.advance(t, self.h, &cmd.u);
         match self.plant.state().first_non_finite() {
             Some(channel) => Err(Divergence {
@@ -319,12 +326,8 @@ impl ClosedLoop {
     fn finish(&mut self, k: u64, out: &ControllerOutput) -> Result<(), Divergence> {
         if k < self.intervals {
             self.plant.advance(k, &out.command)?;
-        } else if let Some(i) = out.command.u.iter().position(|v| !v.is_finite()) {
-            return Err(Divergence {
-                t: self.plant.time(k),
-                k,
-                channel: ["U1", "U2", "U3", "U4"][i],
-            });
+        } else {
+            self.plant.check_command(k, &out.command)?;
         }
         self.applied = out.command;
         self.k = k + 1;

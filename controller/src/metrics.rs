@@ -178,11 +178,15 @@ fn out_of_band(err: f64, band: f64) -> bool {
 /// First time after which `err ≤ band` holds for every sample with t < `end`.
 fn settle_time<F: Fn(&Sample) -> f64>(rows: &[Sample], end: f64, band: f64, err: F) -> Option<f64> {
     let within: Vec<&Sample> = rows.iter().filter(|r| r.t < end).collect();
-    let last_out = within.iter().rposition(|r| out_of_band(err(r), band));
-    match last_out {
-        None => within.first().map(|r| r.t),
-        Some(i) if i + 1 < within.len() => Some(within[i + 1].t),
-        Some(_) => None,
+    first_after_last(&within, |r| out_of_band(err(r), band))
+}
+
+/// The time of the first row after the last row where `bad` holds (the first row if it never
+/// holds; `None` if it holds at the last row).
+fn first_after_last(rows: &[&Sample], bad: impl Fn(&Sample) -> bool) -> Option<f64> {
+    match rows.iter().rposition(|r| bad(r)) {
+        None => rows.first().map(|r| r.t),
+        Some(i) => rows.get(i + 1).map(|r| r.t),
     }
 }
 
@@ -252,19 +256,10 @@ pub fn compute(rows: &[Sample], cfg: &MetricsConfig, ref_pos: [f64; 3], h: f64) 
     };
 
     let ferr = |r: &Sample| (r.F - r.F_d).abs();
-    let force_rows: Vec<Sample> = rows
-        .iter()
-        .filter(|r| r.t >= cfg.tracking_start)
-        .copied()
-        .collect();
-    let last_bad = force_rows
-        .iter()
-        .rposition(|r| out_of_band(ferr(r), cfg.force_tolerance * r.F_d.abs()));
-    let force_settle = match last_bad {
-        None => force_rows.first().map(|r| r.t),
-        Some(i) if i + 1 < force_rows.len() => Some(force_rows[i + 1].t),
-        Some(_) => None,
-    };
+    let force_rows: Vec<&Sample> = rows.iter().filter(|r| r.t >= cfg.tracking_start).collect();
+    let force_settle = first_after_last(&force_rows, |r| {
+        out_of_band(ferr(r), cfg.force_tolerance * r.F_d.abs())
+    });
     let force = ForceMetrics {
         settle_time: force_settle,
         max_error_tracking: max_over(rows, win.tracking, ferr),

@@ -209,12 +209,8 @@ fn log_and_advance(
         if let Err(d) = plant.advance(k, &out.command) {
             return Ok(Some(d));
         }
-    } else if let Some(i) = out.command.u.iter().position(|v| !v.is_finite()) {
-        return Ok(Some(Divergence {
-            t: plant.time(k),
-            k,
-            channel: ["U1", "U2", "U3", "U4"][i],
-        }));
+    } else if let Err(d) = plant.check_command(k, &out.command) {
+        return Ok(Some(d));
     }
     Ok(None)
 }
