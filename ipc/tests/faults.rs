@@ -15,13 +15,17 @@ fn kill_mid_run(role: Role, mode: Mode, sig: i32) {
     let _serial = serial();
     let out = temp_dir(&format!("fault-{}-{}-{sig}", role.name(), mode.name()));
     // Long enough that the run is still going when the signal arrives, even on a fast machine.
-    let sc = scenario(if mode == Mode::Lockstep { 50.0 } else { 5.0 });
+    // Realtime runs fly the calm scenario: held commands on a loaded machine rarely diverge it.
+    let sc = match mode {
+        Mode::Lockstep => scenario(50.0),
+        Mode::Realtime => calm_scenario(5.0),
+    };
     let kind = ControllerKind::Cngftsm;
     let want = reference(&sc, kind);
     let opts = options(mode, kind, sc, &out);
-    // On this shared VM a realtime run can be stopped by a machine-wide stall longer than its
-    // 100 ms watchdog before the fault is injected; that is not what this test is about, so
-    // such an attempt is reported and retried (at most three attempts).
+    // On this shared VM a realtime run can still end before the fault is injected (a stall
+    // longer than the test watchdog, or a divergence after held commands); that is not what
+    // this test is about, so such an attempt is reported and retried (at most five attempts).
     let mut attempt = 0;
     let outcome = loop {
         attempt += 1;

@@ -25,6 +25,23 @@ pub fn scenario(duration: f64) -> Scenario {
     Scenario::parse(amsim_controller::scenario::PAPER_TOML, "paper", &over).unwrap()
 }
 
+/// The paper scenario without its wind, shortened to `duration` s: the same take-off to
+/// (0, 1, 1), but gentle enough (tilt ≤ 0.7 rad instead of 1.46) that a burst of held commands
+/// on a loaded machine rarely makes it diverge. Realtime tests use it; in-process, a 100 ms
+/// hold anywhere in its first second keeps it stable, while in the paper scenario a 30 ms hold
+/// at t = 0.3 s already diverges.
+pub fn calm_scenario(duration: f64) -> Scenario {
+    let mut over = vec![format!("simulation.duration={duration}")];
+    for ch in ["x", "y", "z", "phi", "theta", "psi"] {
+        over.push(format!("disturbance.{ch}=[]"));
+    }
+    Scenario::parse(amsim_controller::scenario::PAPER_TOML, "paper", &over).unwrap()
+}
+
+/// Watchdog of the realtime tests: a whole-VM stall of a few hundred ms (seen on this shared
+/// machine under load) must not end a run whose subject is not the watchdog's default.
+pub const TEST_REALTIME_WATCHDOG_NS: u64 = 2_000_000_000;
+
 /// Options for a run of `kind` in `mode` writing scratch files under `out`.
 pub fn options(mode: Mode, kind: ControllerKind, sc: Scenario, out: &Path) -> RunOptions {
     RunOptions {
@@ -32,7 +49,13 @@ pub fn options(mode: Mode, kind: ControllerKind, sc: Scenario, out: &Path) -> Ru
         controller: kind,
         scenario: sc,
         out_dir: out.to_path_buf(),
-        timing: Timing::default_for(mode),
+        timing: Timing {
+            watchdog_ns: match mode {
+                Mode::Realtime => TEST_REALTIME_WATCHDOG_NS,
+                Mode::Lockstep => Timing::default_for(mode).watchdog_ns,
+            },
+            ..Timing::default_for(mode)
+        },
         // All nodes on one core (the fastest placement here, see the README); realtime runs
         // under SCHED_FIFO where permitted so other engineers' builds do not starve them.
         placement: Placement {
