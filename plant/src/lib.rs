@@ -9,6 +9,7 @@
 pub mod disturbance;
 pub mod dynamics;
 pub mod integrator;
+pub mod noise;
 pub mod params;
 pub mod plant;
 pub mod state;
