@@ -49,4 +49,32 @@ pub trait Model: VariableTable + Send {
 
     /// Restore a dynamic state, after the layer has restored the parameter and input values.
     fn restore(&mut self, state: &Self::State) -> Result<(), String>;
+
+    /// Direct slots of the hot `fmi2SetReal` of a co-simulation loop: `(first value reference,
+    /// count)` of a contiguous block of Real **inputs** whose setters do nothing but store the
+    /// value in [`Model::real_input_slots`] at `vr − first` and then run
+    /// [`Model::real_inputs_stored`]. A call whose references all fall in the block skips the
+    /// per-variable dispatch; its checks are the same (an input is settable in every state
+    /// `fmi2SetReal` is allowed in; a non-finite value is refused before any value is stored).
+    /// `(0, 0)`, the default, serves every call through the variable table.
+    const REAL_INPUT_BLOCK: (u32, u32) = (0, 0);
+
+    /// The slots of [`Model::REAL_INPUT_BLOCK`] (exactly `count` of them).
+    fn real_input_slots(&mut self) -> &mut [f64] {
+        &mut []
+    }
+
+    /// What the block's setters do after storing (e.g. mark the outputs stale).
+    fn real_inputs_stored(&mut self) {}
+
+    /// Direct read of the hot `fmi2GetReal`: `(first value reference, count)` of a contiguous
+    /// block of Real **outputs** whose getters return [`Model::real_output_values`] at
+    /// `vr − first` (or its error). `(0, 0)`, the default, disables it.
+    const REAL_OUTPUT_BLOCK: (u32, u32) = (0, 0);
+
+    /// The values of [`Model::REAL_OUTPUT_BLOCK`] (exactly `count` of them), computed as the
+    /// block's getters compute them.
+    fn real_output_values(&mut self) -> Result<&[f64], String> {
+        Ok(&[])
+    }
 }

@@ -175,6 +175,56 @@ fn nan_and_infinite_inputs_are_rejected_and_reset_recovers() {
     assert!(has(&msgs, &["`U1`", "non-finite"]), "{msgs:?}");
 }
 
+/// The direct path of `fmi2SetReal`/`fmi2GetReal` (a call whose references all lie in the
+/// measured-state or command block) and the variable-table path (the same call with one
+/// reference outside the block) give the same bits, sample after sample.
+#[test]
+fn the_direct_value_path_equals_the_variable_table_path() {
+    let _g = lock();
+    let ctl = Fmu::load("amsim_controller");
+    let mut direct = ctl.import.instantiate_cs("direct", false, true).unwrap();
+    let mut table = ctl.import.instantiate_cs("table", false, true).unwrap();
+    init(&mut direct);
+    init(&mut table);
+    let state_vr = ctl.vrs(&support::STATE);
+    let u_vr = ctl.vrs(&["U1", "U2", "U3", "U4"]);
+    let mut state_plus = state_vr.clone();
+    state_plus.push(ctl.vr["x_d"]);
+    let mut u_plus = u_vr.clone();
+    u_plus.push(ctl.vr["ux_cmd"]);
+    let h = 0.001;
+    for k in 0..300u32 {
+        let t = f64::from(k) * h;
+        // A made-up but smooth measured trajectory that exercises every input.
+        let x: Vec<f64> = (0..12)
+            .map(|i| (0.3 * t + 0.1 * f64::from(i)).sin() * 0.2)
+            .collect();
+        Common::set_real(&mut direct, &state_vr, &x).unwrap();
+        let mut x_plus = x.clone();
+        x_plus.push(0.0);
+        Common::set_real(&mut table, &state_plus, &x_plus).unwrap();
+        let mut a = [0.0; 4];
+        let mut b = [0.0; 5];
+        Common::get_real(&mut direct, &u_vr, &mut a).unwrap();
+        Common::get_real(&mut table, &u_plus, &mut b).unwrap();
+        for i in 0..4 {
+            assert_eq!(a[i].to_bits(), b[i].to_bits(), "sample {k}: U{}", i + 1);
+        }
+        // Reading a block value alone also takes the direct path.
+        let mut u3 = [0.0];
+        Common::get_real(&mut direct, &u_vr[2..3], &mut u3).unwrap();
+        assert_eq!(u3[0].to_bits(), a[2].to_bits());
+        CoSimulation::do_step(&direct, t, h, true).unwrap();
+        CoSimulation::do_step(&table, t, h, true).unwrap();
+    }
+    // A non-finite value in a direct call names its variable.
+    let mut bad = vec![0.0; 12];
+    bad[4] = f64::NAN;
+    let msgs = logged(|| assert!(Common::set_real(&mut direct, &state_vr, &bad).is_err()));
+    let want = format!("`theta` (value reference {})", ctl.vr["theta"]);
+    assert!(has(&msgs, &[&want, "non-finite"]), "{msgs:?}");
+}
+
 #[test]
 fn bad_step_sizes_and_times_are_refused() {
     let _g = lock();

@@ -31,7 +31,7 @@ unsafe fn arrays<'a, T>(
 }
 
 macro_rules! getter {
-    ($(#[$doc:meta])* $fn:ident, $name:literal, $ty:ty, $vt:ident, $conv:expr) => {
+    ($(#[$doc:meta])* $fn:ident, $name:literal, $ty:ty, $vt:ident, $conv:expr, $fast:expr) => {
         $(#[$doc])*
         ///
         /// # Safety
@@ -47,6 +47,10 @@ macro_rules! getter {
                 guard::<M>(c, $name, lc::GET_VALUES, |inst| {
                     let (vrs, out) = arrays(vr, n, value as *const $ty)?;
                     let out = out as *mut $ty;
+                    #[allow(clippy::redundant_closure_call)]
+                    if ($fast)(inst, vrs, out)? {
+                        return Ok(Fmi2Status::Ok);
+                    }
                     for (i, &r) in vrs.iter().enumerate() {
                         let var = Instance::<M>::variable(r, VarType::$vt)?;
                         let Access::$vt { get, .. } = &var.access else {
@@ -66,14 +70,123 @@ macro_rules! getter {
 }
 
 getter!(
-    /// `fmi2GetReal`.
-    get_real, "fmi2GetReal", f64, Real, |v: f64| v);
+    /// `fmi2GetReal` (with the direct path of [`Model::REAL_OUTPUT_BLOCK`]).
+    get_real, "fmi2GetReal", f64, Real, |v: f64| v, fast_get_real::<M>);
 getter!(
     /// `fmi2GetInteger`.
-    get_integer, "fmi2GetInteger", Fmi2Integer, Integer, |v: i32| v);
+    get_integer, "fmi2GetInteger", Fmi2Integer, Integer, |v: i32| v, no_fast_path::<M, Fmi2Integer>);
 getter!(
     /// `fmi2GetBoolean`.
-    get_boolean, "fmi2GetBoolean", Fmi2Boolean, Boolean, |v: bool| v as Fmi2Boolean);
+    get_boolean, "fmi2GetBoolean", Fmi2Boolean, Boolean, |v: bool| v as Fmi2Boolean,
+    no_fast_path::<M, Fmi2Boolean>);
+
+/// Whether every reference of `vrs` lies in the block `(first, count)`.
+#[inline]
+fn in_block(vrs: &[Fmi2ValueReference], (first, count): (u32, u32)) -> bool {
+    count > 0 && vrs.iter().all(|&r| r.wrapping_sub(first) < count)
+}
+
+/// The types without a direct path.
+#[inline]
+fn no_fast_path<M: Model, T>(
+    _: &mut Instance<M>,
+    _: &[Fmi2ValueReference],
+    _: *mut T,
+) -> Result<bool, Failure> {
+    Ok(false)
+}
+
+/// `fmi2GetReal` of references that all lie in [`Model::REAL_OUTPUT_BLOCK`]: read them from
+/// [`Model::real_output_values`] (`Ok(false)`: not served here, use the variable table).
+///
+/// # Safety
+/// `out` must point to `vrs.len()` elements.
+#[inline]
+unsafe fn fast_get_real<M: Model>(
+    inst: &mut Instance<M>,
+    vrs: &[Fmi2ValueReference],
+    out: *mut f64,
+) -> Result<bool, Failure> {
+    let block = M::REAL_OUTPUT_BLOCK;
+    if !in_block(vrs, block) {
+        return Ok(false);
+    }
+    let values = match inst.model.real_output_values() {
+        Ok(v) if v.len() == block.1 as usize => v,
+        Ok(_) => return Ok(false),
+        Err(e) => {
+            let r = vrs[0];
+            let name = M::variables().get(r as usize).map_or("?", |v| v.name);
+            return Err(Failure::Error(format!(
+                "`{name}` (value reference {r}): {e}"
+            )));
+        }
+    };
+    for (i, &r) in vrs.iter().enumerate() {
+        // SAFETY: `i < vrs.len()`, see the contract; `r − first < count` was checked.
+        unsafe { out.add(i).write(values[(r - block.0) as usize]) };
+    }
+    Ok(true)
+}
+
+/// `fmi2SetReal` of references that all lie in [`Model::REAL_INPUT_BLOCK`]: refuse the call if
+/// any value is not finite (storing none), else store them in [`Model::real_input_slots`]
+/// (`Ok(false)`: not served here, use the variable table).
+///
+/// # Safety
+/// `input` must point to `vrs.len()` elements.
+#[inline]
+unsafe fn fast_set_real<M: Model>(
+    inst: &mut Instance<M>,
+    vrs: &[Fmi2ValueReference],
+    input: *const f64,
+) -> Result<bool, Failure> {
+    let (first, count) = M::REAL_INPUT_BLOCK;
+    if count == 0 || vrs.is_empty() {
+        return Ok(false);
+    }
+    // SAFETY: see the contract.
+    let values = unsafe { std::slice::from_raw_parts(input, vrs.len()) };
+    // One branch-free pass over the call (it vectorises): all in the block, all finite.
+    let mut in_block = true;
+    let mut finite = true;
+    for (&r, v) in vrs.iter().zip(values) {
+        in_block &= r.wrapping_sub(first) < count;
+        finite &= v.is_finite();
+    }
+    if !in_block {
+        return Ok(false);
+    }
+    if !finite {
+        let i = values.iter().position(|v| !v.is_finite()).unwrap_or(0);
+        let r = vrs[i];
+        let name = M::variables().get(r as usize).map_or("?", |v| v.name);
+        return Err(bad_value(
+            name,
+            r,
+            format!("non-finite value {} rejected", values[i]),
+        ));
+    }
+    let slots = inst.model.real_input_slots();
+    if slots.len() != count as usize {
+        return Ok(false);
+    }
+    for (&r, &v) in vrs.iter().zip(values) {
+        slots[(r - first) as usize] = v;
+    }
+    inst.model.real_inputs_stored();
+    Ok(true)
+}
+
+/// The types without a direct path (setters).
+#[inline]
+fn no_fast_set<M: Model, T>(
+    _: &mut Instance<M>,
+    _: &[Fmi2ValueReference],
+    _: *const T,
+) -> Result<bool, Failure> {
+    Ok(false)
+}
 
 /// `fmi2GetString`: the returned pointers stay valid until the next `fmi2GetString` call.
 ///
@@ -111,7 +224,7 @@ pub unsafe fn get_string<M: Model>(
 }
 
 macro_rules! setter {
-    ($(#[$doc:meta])* $fn:ident, $name:literal, $ty:ty, $vt:ident, $conv:expr, $check:expr) => {
+    ($(#[$doc:meta])* $fn:ident, $name:literal, $ty:ty, $vt:ident, $conv:expr, $check:expr, $fast:expr) => {
         $(#[$doc])*
         ///
         /// Every value is checked (value reference, type, causality, life-cycle state, and
@@ -129,6 +242,10 @@ macro_rules! setter {
             unsafe {
                 guard::<M>(c, $name, lc::SET_VALUES, |inst| {
                     let (vrs, input) = arrays(vr, n, value)?;
+                    #[allow(clippy::redundant_closure_call)]
+                    if ($fast)(inst, vrs, input)? {
+                        return Ok(Fmi2Status::Ok);
+                    }
                     let vars = M::variables();
                     // First pass: check everything; second pass: store (nothing is stored if
                     // any value is refused). The value reference indexes the table directly.
@@ -194,15 +311,16 @@ fn bad_value(name: &str, r: u32, e: String) -> Failure {
 setter!(
     /// `fmi2SetReal`: NaN and infinite values are rejected with `fmi2Error`.
     set_real, "fmi2SetReal", f64, Real, |v: f64| v,
-    |v: &f64| if v.is_finite() { Ok(()) } else { Err(format!("non-finite value {v} rejected")) });
+    |v: &f64| if v.is_finite() { Ok(()) } else { Err(format!("non-finite value {v} rejected")) },
+    fast_set_real::<M>);
 setter!(
     /// `fmi2SetInteger`.
     set_integer, "fmi2SetInteger", Fmi2Integer, Integer, |v: i32| v,
-    |_: &i32| Ok::<(), String>(()));
+    |_: &i32| Ok::<(), String>(()), no_fast_set::<M, Fmi2Integer>);
 setter!(
     /// `fmi2SetBoolean`.
     set_boolean, "fmi2SetBoolean", Fmi2Boolean, Boolean, |v: Fmi2Boolean| v != FMI2_FALSE,
-    |_: &bool| Ok::<(), String>(()));
+    |_: &bool| Ok::<(), String>(()), no_fast_set::<M, Fmi2Boolean>);
 
 /// `fmi2SetString`: the strings are copied.
 ///

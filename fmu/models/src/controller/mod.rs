@@ -335,6 +335,25 @@ impl Model for ControllerFmu {
         }
     }
 
+    const REAL_INPUT_BLOCK: (u32, u32) = variables::MEAS_BLOCK;
+
+    #[inline]
+    fn real_input_slots(&mut self) -> &mut [f64] {
+        &mut self.meas
+    }
+
+    #[inline]
+    fn real_inputs_stored(&mut self) {
+        self.inputs_changed = true;
+    }
+
+    const REAL_OUTPUT_BLOCK: (u32, u32) = variables::COMMAND_BLOCK;
+
+    #[inline]
+    fn real_output_values(&mut self) -> Result<&[f64], String> {
+        self.output().map(|o| &o.command.u[..])
+    }
+
     fn restore(&mut self, s: &ControllerState) -> Result<(), String> {
         self.inputs_changed = s.inputs_changed;
         self.start_time = s.start_time;

@@ -289,3 +289,60 @@ pub static VARIABLES: &[V] = &[
 
 /// Parameters that are not scenario keys.
 pub const NON_SCENARIO: &[&str] = &["controller", "external_references"];
+
+/// The value reference of the variable called `name` (evaluated at compile time; a name that
+/// is not in the table fails the build).
+const fn vr_of(name: &str) -> u32 {
+    let mut i = 0;
+    while i < VARIABLES.len() {
+        if eq(VARIABLES[i].name.as_bytes(), name.as_bytes()) {
+            return i as u32;
+        }
+        i += 1;
+    }
+    panic!("no such variable")
+}
+
+const fn eq(a: &[u8], b: &[u8]) -> bool {
+    if a.len() != b.len() {
+        return false;
+    }
+    let mut i = 0;
+    while i < a.len() {
+        if a[i] != b[i] {
+            return false;
+        }
+        i += 1;
+    }
+    true
+}
+
+/// The measured-state inputs `x … r` as one block of direct slots (`Model::REAL_INPUT_BLOCK`).
+pub const MEAS_BLOCK: (u32, u32) = (vr_of("x"), 12);
+/// The command outputs `U1 … U4` as one block (`Model::REAL_OUTPUT_BLOCK`).
+pub const COMMAND_BLOCK: (u32, u32) = (vr_of("U1"), 4);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use amsim_fmi2::Access;
+
+    #[test]
+    fn the_direct_blocks_are_the_state_inputs_and_the_commands() {
+        let (first, n) = MEAS_BLOCK;
+        for (i, name) in amsim_plant::STATE_NAMES.iter().enumerate() {
+            let v = &VARIABLES[first as usize + i];
+            assert_eq!(v.name, *name);
+            assert_eq!(v.causality, Causality::Input);
+            assert!(matches!(v.access, Access::Real { set: Some(_), .. }));
+        }
+        assert_eq!(n as usize, amsim_plant::STATE_NAMES.len());
+        let (first, n) = COMMAND_BLOCK;
+        for (i, name) in ["U1", "U2", "U3", "U4"].iter().enumerate() {
+            let v = &VARIABLES[first as usize + i];
+            assert_eq!(v.name, *name);
+            assert_eq!(v.causality, Causality::Output);
+        }
+        assert_eq!(n, 4);
+    }
+}
