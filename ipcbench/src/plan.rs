@@ -3,7 +3,9 @@
 //! Both cover the same dimensions; the full run has more sizes and iterations:
 //!
 //! 1. base: every transport, 256 B, back-to-back, unpinned;
-//! 2. payload size sweep (back-to-back, unpinned);
+//! 2. payload size sweep (back-to-back, the two processes pinned to different cores: unpinned,
+//!    the scheduler moves them between one and two cores, which gives two latency levels that
+//!    blur a size dependence; its 256 B point is the cross-core case of 3);
 //! 3. CPU placement: same core and different cores (256 B, back-to-back);
 //! 4. paced at 1 ms like the control loop (256 B, unpinned);
 //! 5. the three-hop chain: back-to-back and paced, unpinned and on one core.
@@ -91,7 +93,7 @@ pub fn cases(quick: bool, transports: &[Transport]) -> Vec<Case> {
     for &t in &ts {
         for &s in sizes.iter().filter(|&&s| s != BASE_SIZE) {
             let n = if s >= 1 << 20 { c.big } else { c.sweep };
-            out.push(case(t, s, Pacing::BackToBack, Placement::Unpinned, n));
+            out.push(case(t, s, Pacing::BackToBack, Placement::CrossCore, n));
         }
     }
     for &t in &ts {

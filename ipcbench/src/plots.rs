@@ -1,4 +1,5 @@
-//! PNG plots: `latency_vs_size.png` (one-hop p50 solid and p99 dashed against payload size,
+//! PNG plots: `latency_vs_size.png` (one-hop p50 solid and p99 dashed against payload size, the
+//! two processes on different cores,
 //! log–log, one colour per transport) and `cdf_b2b.png` / `cdf_paced.png` (the distribution
 //! of the base case of every transport and of the chain, log latency axis).
 //!
@@ -88,7 +89,7 @@ fn size_plot(path: &Path, results: &[CaseResult]) -> Result<(), String> {
             .filter(|r| {
                 r.case.scenario == Scenario::PingPong(t)
                     && r.case.pacing == Pacing::BackToBack
-                    && r.case.placement == Placement::Unpinned
+                    && r.case.placement == Placement::CrossCore
             })
             .filter_map(|r| {
                 ok(r).map(|s| {
@@ -118,7 +119,7 @@ fn size_plot(path: &Path, results: &[CaseResult]) -> Result<(), String> {
     root.fill(&WHITE).map_err(|e| e.to_string())?;
     let mut ch = ChartBuilder::on(&root)
         .caption(
-            "One-hop latency (RTT/2) vs payload size — p50 solid, p99 dashed",
+            "One-hop latency (RTT/2) vs payload size, cross-core — p50 solid, p99 dashed",
             (FONT, 28),
         )
         .margin(20)
