@@ -23,7 +23,7 @@ pub struct Outcome {
 /// Run every controller of `kinds` on the scenario, in parallel threads.
 pub fn run_all(sc: &LoadedScenario, kinds: &[ControllerKind]) -> Vec<Outcome> {
     let s = &sc.scenario;
-    let r = s.reference;
+    let r = &s.reference;
     std::thread::scope(|scope| {
         let handles: Vec<_> = kinds
             .iter()
@@ -122,7 +122,7 @@ pub fn write_outputs(out: &Path, sc: &LoadedScenario, outcomes: &[Outcome]) -> R
 }
 
 fn write_plots(out: &Path, sc: &LoadedScenario, outcomes: &[Outcome]) -> Result<Vec<PathBuf>> {
-    let r = sc.scenario.reference;
+    let r = &sc.scenario.reference;
     let runs: Vec<crate::plots::Run<'_>> = outcomes
         .iter()
         .map(|o| crate::plots::Run {

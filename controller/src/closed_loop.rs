@@ -75,7 +75,7 @@ impl ControllerStack {
                 &scenario.options,
                 h,
             ),
-            reference: scenario.reference,
+            reference: scenario.reference.clone(),
         }
     }
 
@@ -111,12 +111,19 @@ impl ControllerStack {
 }
 
 /// The plant side (steps 1 and 4) with the truth it logs.
+///
+/// With a contact surface it also holds the board sensor's last reading (zero-order hold
+/// between sensor samples, MODEL.md §11.3): a new reading is taken at every loop sample that
+/// starts a sensor period, in [`PlantStack::truth`] and again (identically) in
+/// [`PlantStack::advance`], so the hold is current whether or not the truth is read.
 #[derive(Debug, Clone)]
 pub struct PlantStack {
     /// The plant.
     pub plant: Plant,
     /// Sample period h, s.
     pub h: f64,
+    /// The sensor's held reading, N.
+    sensor_hold: f64,
 }
 
 /// True disturbances at one sample (what the observers try to estimate).
@@ -126,6 +133,10 @@ pub struct Truth {
     pub d_m: [f64; 3],
     /// Lumped attitude disturbance of φ, θ, ψ, rad/s².
     pub l: [f64; 3],
+    /// True normal contact force at the tool tip, N (0 without a surface or contact).
+    pub contact: f64,
+    /// The board sensor's reading (held, with noise), N (0 without a surface).
+    pub measured: f64,
 }
 
 impl PlantStack {
@@ -137,9 +148,36 @@ impl PlantStack {
                 &scenario.disturbance,
                 scenario.initial.state(),
                 scenario.simulation.substeps,
-            ),
+            )
+            .with_contact(&scenario.contact),
             h: scenario.simulation.h,
+            sensor_hold: 0.0,
         }
+    }
+
+    /// The sensor's held reading (part of the plant side's state, for save/restore), N.
+    pub fn sensor_hold(&self) -> f64 {
+        self.sensor_hold
+    }
+
+    /// Restore the sensor's held reading.
+    pub fn set_sensor_hold(&mut self, v: f64) {
+        self.sensor_hold = v;
+    }
+
+    /// The true normal force and the sensor reading at sample `k` (a new reading if `k`
+    /// starts a sensor period, else the held one).
+    #[inline]
+    fn contact_reading(&self, k: u64) -> Option<(f64, f64)> {
+        let surface = self.plant.surface()?;
+        let force = surface.normal_force(&self.plant.state().0);
+        let sensor = &surface.params().sensor;
+        let measured = if sensor.is_tick(k, self.h) {
+            sensor.read(force, sensor.sample_index(k, self.h))
+        } else {
+            self.sensor_hold
+        };
+        Some((force, measured))
     }
 
     /// Sample time of index `k`: t_k = k·h (never accumulated, so every runtime agrees).
@@ -162,9 +200,12 @@ impl PlantStack {
     pub fn truth(&mut self, k: u64) -> Truth {
         let t = self.time(k);
         let d = self.plant.disturbance_at(t);
+        let (contact, measured) = self.contact_reading(k).unwrap_or((0.0, 0.0));
         Truth {
             d_m: [d[0], d[1], d[2]],
             l: self.plant.lumped_attitude(t),
+            contact,
+            measured,
         }
     }
 
@@ -187,6 +228,9 @@ impl PlantStack {
     #[inline(always)]
     pub fn advance(&mut self, k: u64, cmd: &Command) -> Result<(), Divergence> {
         self.check_command(k, cmd)?;
+        if let Some((_, measured)) = self.contact_reading(k) {
+            self.sensor_hold = measured;
+        }
         let t = self.time(k);
         self.plant.advance(t, self.h, &cmd.u);
         match self.plant.state().first_non_finite() {
@@ -256,6 +300,8 @@ pub fn assemble_sample(
         s_phi: d.s[3],
         s_theta: d.s[4],
         s_psi: d.s[5],
+        F_meas: truth.measured,
+        F_contact: truth.contact,
     }
 }
 

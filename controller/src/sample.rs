@@ -117,6 +117,11 @@ sample_columns! {
     s_theta,
     /// Sliding variable of ψ.
     s_psi,
+    /// The board sensor's reading of the contact force (sample-and-hold, with noise), N;
+    /// 0 without a contact surface.
+    F_meas,
+    /// The true normal contact force at the tool tip, N; 0 without a surface or contact.
+    F_contact,
 }
 
 /// Index of a column by name.
@@ -132,7 +137,7 @@ mod tests {
     fn columns_are_those_of_model_md_section_9() {
         let spec = "t,x,y,z,phi,theta,psi,vx,vy,vz,p,q,r,U1,U2,U3,U4,ux_cmd,uy_cmd,uz_cmd,phi_d,theta_d,F,F_d,\
 Fx_thrust,Dx_m,Dy_m,Dz_m,Dhat_x_m,Dhat_y_m,Dhat_z_m,L_phi,L_theta,L_psi,Lhat_phi,Lhat_theta,\
-Lhat_psi,s_x,s_y,s_z,s_phi,s_theta,s_psi";
+Lhat_psi,s_x,s_y,s_z,s_phi,s_theta,s_psi,F_meas,F_contact";
         assert_eq!(COLUMNS.join(","), spec);
     }
 

@@ -9,19 +9,24 @@ use crate::gains::{AllGains, CngftsmGains, CnsmGains, CpidGains, IbcGains, Obser
 use crate::metrics::MetricsConfig;
 use crate::options::Options;
 use crate::reference::ReferenceConfig;
-use amsim_plant::{validate, Disturbance, PlantParams, State};
+use amsim_plant::{validate, ContactParams, Disturbance, PlantParams, State};
 use serde::{Deserialize, Serialize};
 
 /// The embedded paper scenario (MODEL.md §3), with comments.
 pub const PAPER_TOML: &str = include_str!("../scenarios/paper.toml");
 
+/// The embedded wall scenario (MODEL.md §11): the paper's flight experiment against a board
+/// with a force sensor.
+pub const WALL_TOML: &str = include_str!("../scenarios/wall.toml");
+
 /// Names of the embedded scenarios.
-pub const EMBEDDED: &[&str] = &["paper"];
+pub const EMBEDDED: &[&str] = &["paper", "wall"];
 
 /// The embedded scenario called `name`, as TOML text.
 pub fn embedded(name: &str) -> Option<&'static str> {
     match name {
         "paper" => Some(PAPER_TOML),
+        "wall" => Some(WALL_TOML),
         _ => None,
     }
 }
@@ -106,6 +111,8 @@ pub struct Scenario {
     pub reference: ReferenceConfig,
     /// Disturbances per channel.
     pub disturbance: Disturbance,
+    /// The contact surface and its force sensor (disabled in the paper scenario).
+    pub contact: ContactParams,
     /// Observer gains.
     pub observer: ObserverGains,
     /// Interpretation options.
@@ -157,6 +164,11 @@ impl Scenario {
     /// The paper scenario.
     pub fn paper() -> Self {
         Self::default()
+    }
+
+    /// The embedded wall scenario (MODEL.md §11).
+    pub fn wall() -> Self {
+        Self::parse(WALL_TOML, "wall", &[]).expect("the embedded wall scenario is valid")
     }
 
     /// Gains of every law.
@@ -228,6 +240,12 @@ impl Scenario {
                     "{} s is not a whole number of sample periods h = {} s",
                     sim.duration, sim.h
                 ),
+            ));
+        }
+        if !self.reference.phases_sorted() {
+            return Err(inconsistent(
+                "reference.phases",
+                "phase start times must not decrease".to_string(),
             ));
         }
         if n > 1e9 {
@@ -381,5 +399,29 @@ mod tests {
     fn serialized_scenario_parses_back_identically() {
         let s = Scenario::default();
         assert_eq!(Scenario::parse(&s.to_toml(), "round-trip", &[]).unwrap(), s);
+        let w = Scenario::wall();
+        assert_eq!(Scenario::parse(&w.to_toml(), "round-trip", &[]).unwrap(), w);
+    }
+
+    #[test]
+    fn wall_scenario_has_an_enabled_board_and_phases() {
+        let w = Scenario::wall();
+        assert!(w.contact.enabled);
+        assert!(w.reference.phases.len() >= 4);
+        assert!(!Scenario::paper().contact.enabled);
+    }
+
+    #[test]
+    fn contact_values_are_checked() {
+        let e = err("[contact]\nnormal = [0.0, 0.0, 0.0]\n");
+        assert!(e.contains("line 2") && e.contains("non-zero"), "{e}");
+        let e = err("[contact]\nstiffness = -1\n");
+        assert!(e.contains("stiffness") && e.contains(">= 0"), "{e}");
+        let e = err("[contact]\nmodel = \"rubber\"\n");
+        assert!(e.contains("kelvin_voigt") && e.contains("hunt_crossley"), "{e}");
+        let e = err("[contact.sensor]\nrate = -5\n");
+        assert!(e.contains("rate"), "{e}");
+        let e = err("[[reference.phases]]\nstart = 5.0\n[[reference.phases]]\nstart = 1.0\n");
+        assert!(e.contains("reference.phases"), "{e}");
     }
 }

@@ -1,5 +1,6 @@
 //! The plant as a stateful object: state, disturbances and the integrator together.
 
+use crate::contact::{ContactForce, ContactParams, Surface};
 use crate::disturbance::{Disturbance, DisturbanceProfile, DisturbanceSample};
 use crate::dynamics::{derivative, Input};
 use crate::integrator::rk4_substeps;
@@ -17,6 +18,8 @@ pub struct Plant {
     /// twice and the end point again at the next step's start; the cache only skips repeated
     /// work and can never change a result.
     cache: (u64, DisturbanceSample),
+    /// The contact surface, if enabled.
+    surface: Option<Surface>,
 }
 
 impl Plant {
@@ -35,7 +38,24 @@ impl Plant {
             state: initial,
             substeps: substeps.max(1),
             cache,
+            surface: None,
         }
+    }
+
+    /// The same plant with the contact surface `contact` (none if it is disabled).
+    pub fn with_contact(mut self, contact: &ContactParams) -> Self {
+        self.surface = Surface::new(contact);
+        self
+    }
+
+    /// The contact surface, if there is one.
+    pub fn surface(&self) -> Option<&Surface> {
+        self.surface.as_ref()
+    }
+
+    /// The contact force at the current state (`None` without a surface or without contact).
+    pub fn contact(&self) -> Option<ContactForce> {
+        self.surface.as_ref().and_then(|s| s.force(&self.state.0))
     }
 
     /// The physical parameters.
@@ -72,11 +92,25 @@ impl Plant {
         let par = self.params;
         let profile = &self.disturbance;
         let cache = &mut self.cache;
-        let mut f = |tt: f64, x: &[f64; 12]| {
-            let d = disturbance_cached(profile, cache, tt);
-            derivative(&par, x, u, &d)
-        };
-        self.state = State(rk4_substeps(&mut f, t, &self.state.0, h, self.substeps));
+        match &self.surface {
+            None => {
+                let mut f = |tt: f64, x: &[f64; 12]| {
+                    let d = disturbance_cached(profile, cache, tt);
+                    derivative(&par, x, u, &d)
+                };
+                self.state = State(rk4_substeps(&mut f, t, &self.state.0, h, self.substeps));
+            }
+            Some(surface) => {
+                // The contact is evaluated at every RK4 stage, inside the derivative.
+                let mut f = |tt: f64, x: &[f64; 12]| {
+                    let d = disturbance_cached(profile, cache, tt);
+                    let mut dx = derivative(&par, x, u, &d);
+                    surface.apply(&par, x, &mut dx);
+                    dx
+                };
+                self.state = State(rk4_substeps(&mut f, t, &self.state.0, h, self.substeps));
+            }
+        }
     }
 }
 
@@ -124,5 +158,71 @@ mod tests {
         let b = Disturbance::default().profile().eval(12.5);
         assert_eq!(a, b);
         assert_eq!(plant.disturbance_at(12.5), b);
+    }
+
+    /// Open-loop static push: the vehicle pitched by θ with U1 = m g / cos θ (no moment, no
+    /// wind) leans on the wall until the normal force balances the horizontal thrust
+    /// m g tan θ; the penetration is then what the contact law predicts for that force.
+    fn static_push(model: crate::contact::ContactModel, k: f64, c: f64) -> (f64, f64, f64) {
+        let par = PlantParams::default();
+        let force = 3.0;
+        let theta = (force / (par.m * par.g)).atan();
+        let contact = ContactParams {
+            enabled: true,
+            model,
+            stiffness: k,
+            damping: c,
+            moment: false,
+            ..ContactParams::default()
+        };
+        let mut x0 = State::default();
+        x0.0[crate::state::THETA] = theta;
+        x0.0[crate::state::X] = -contact.arm_length * theta.cos();
+        let mut plant = Plant::new(par, &Disturbance::none(), x0, 1).with_contact(&contact);
+        let u = [par.m * par.g / theta.cos(), 0.0, 0.0, 0.0];
+        for k in 0..5000 {
+            plant.advance(k as f64 * 0.001, 0.001, &u);
+        }
+        let f = plant.contact().expect("in contact");
+        (f.normal, f.penetration, par.m * par.g * theta.tan())
+    }
+
+    #[test]
+    fn static_push_settles_to_the_force_and_penetration_the_contact_law_predicts() {
+        use crate::contact::ContactModel;
+        let (fn_, delta, want) = static_push(ContactModel::KelvinVoigt, 2000.0, 60.0);
+        assert!((want - 3.0).abs() < 1e-12);
+        assert!((fn_ - want).abs() < 1e-9, "{fn_}");
+        assert!((delta - want / 2000.0).abs() < 1e-12, "{delta}");
+        let (fn_, delta, want) = static_push(ContactModel::HuntCrossley, 1e5, 50.0);
+        assert!((fn_ - want).abs() < 1e-9, "{fn_}");
+        assert!((delta - (want / 1e5).powf(1.0 / 1.5)).abs() < 1e-12, "{delta}");
+    }
+
+    #[test]
+    fn a_disabled_or_untouched_surface_changes_no_bit() {
+        let mut far = ContactParams {
+            enabled: true,
+            ..ContactParams::default()
+        };
+        far.point = [100.0, 0.0, 0.0];
+        let run = |contact: Option<&ContactParams>| {
+            let mut p = Plant::new(
+                PlantParams::default(),
+                &Disturbance::default(),
+                State::default(),
+                1,
+            );
+            if let Some(c) = contact {
+                p = p.with_contact(c);
+            }
+            for k in 0..2000 {
+                p.advance(k as f64 * 0.001, 0.001, &[20.0, 0.01, -0.02, 0.003]);
+            }
+            *p.state()
+        };
+        let base = run(None);
+        assert_eq!(run(Some(&ContactParams::default())), base);
+        assert_eq!(run(Some(&far)), base);
     }
 }

@@ -61,3 +61,28 @@ pub fn at_least_one<'de, D: Deserializer<'de>>(d: D) -> Result<u32, D::Error> {
         )))
     }
 }
+
+/// A vector of three finite numbers.
+pub fn finite3<'de, D: Deserializer<'de>>(d: D) -> Result<[f64; 3], D::Error> {
+    let v = <[f64; 3]>::deserialize(d)?;
+    if v.iter().all(|c| c.is_finite()) {
+        Ok(v)
+    } else {
+        Err(D::Error::custom(format!(
+            "must be three finite numbers, got {v:?}"
+        )))
+    }
+}
+
+/// A vector of three finite numbers that is not zero (a direction; normalised where used).
+pub fn nonzero3<'de, D: Deserializer<'de>>(d: D) -> Result<[f64; 3], D::Error> {
+    let v = <[f64; 3]>::deserialize(d)?;
+    let len = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+    if v.iter().all(|c| c.is_finite()) && len > 0.0 && len.is_finite() {
+        Ok(v)
+    } else {
+        Err(D::Error::custom(format!(
+            "must be a non-zero direction of three finite numbers, got {v:?}"
+        )))
+    }
+}
