@@ -10,7 +10,7 @@
 //! - `step`: [`ClosedLoop::step`] — measure, observer, law, plant RK4; no logging — for each
 //!   of the five controllers.
 //! - `step_logged`: [`ClosedLoop::step_logged`] for CNGFTSM (adds the true disturbances and the
-//!   43-column log row).
+//!   45-column log row).
 //! - `pieces`: the CNGFTSM loop taken apart, each piece replaying the inputs recorded from a real
 //!   run (so it sees exactly the values it sees inside the loop): `plant_advance`
 //!   ([`PlantStack::advance`]: RK4 with the disturbance), `observer_update`

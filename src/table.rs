@@ -107,10 +107,63 @@ pub fn render(rows: &[Row<'_>]) -> String {
     out += &grid(&fig10);
     let _ = writeln!(out, "\nRequirements: rho = position error / L (≤ 0.1), force within ±5 % of F_d, ESO error (21-50 s):");
     out += &grid(&req);
+    out += &contact_table(rows);
     for r in rows {
         if let Some(d) = &r.diverged {
             let _ = writeln!(out, "{}: {d}", r.label);
         }
     }
+    out
+}
+
+/// The contact table (runs against a real surface only, MODEL.md §11.6): the measured, true and
+/// estimated force against F_d in the regulation window. Empty if no run had a surface.
+fn contact_table(rows: &[Row<'_>]) -> String {
+    let Some(window) = rows
+        .iter()
+        .find_map(|r| r.metrics.contact.as_ref().map(|c| c.window))
+    else {
+        return String::new();
+    };
+    let mut t = vec![[
+        "controller",
+        "touch [s]",
+        "peak F_contact [N]",
+        "max|F_meas-Fd| [N]",
+        "(%)",
+        "max|F_contact-Fd| [N]",
+        "max|F-Fd| [N]",
+        "mean F-F_contact [N]",
+        "±5% on F_meas",
+    ]
+    .map(String::from)
+    .to_vec()];
+    for r in rows {
+        let Some(c) = &r.metrics.contact else {
+            continue;
+        };
+        t.push(vec![
+            r.label.to_string(),
+            opt_s(c.first_touch),
+            format!("{:.3}", c.peak_contact),
+            format!("{:.4}", c.max_error_measured),
+            format!("{:.2}", 100.0 * c.max_relative_error_measured),
+            format!("{:.4}", c.max_error_true),
+            format!("{:.4}", c.max_error_estimate),
+            format!("{:+.4}", c.estimate_bias),
+            if c.max_relative_error_measured <= 0.05 && c.samples_without_contact == 0 {
+                "held".to_string()
+            } else {
+                "NOT held".to_string()
+            },
+        ]);
+    }
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "\nContact ({}-{} s): sensor F_meas, true F_contact and the estimate F = m g tan θ against F_d:",
+        window[0], window[1]
+    );
+    out += &grid(&t);
     out
 }

@@ -53,7 +53,7 @@ fn wait_until_running(out: &Path, child: &mut Child) {
             "the run ended too early"
         );
         for e in std::fs::read_dir(out).unwrap().flatten() {
-            if std::fs::metadata(e.path().join("plant.log")).is_ok_and(|m| m.len() > 300 * 344) {
+            if std::fs::metadata(e.path().join("plant.log")).is_ok_and(|m| m.len() > 300 * 360) {
                 return;
             }
         }

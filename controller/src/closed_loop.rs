@@ -192,6 +192,9 @@ impl PlantStack {
         Measurement {
             t: self.time(k),
             state: *self.plant.state(),
+            force: self
+                .contact_reading(k)
+                .map_or(0.0, |(_, measured)| measured),
         }
     }
 

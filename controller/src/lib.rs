@@ -9,6 +9,7 @@
 #![warn(missing_docs)]
 
 pub mod closed_loop;
+pub mod contact_metrics;
 pub mod discretize;
 pub mod gains;
 pub mod law;

@@ -32,6 +32,9 @@ pub struct MetricsConfig {
     /// Longest estimation delay searched, s.
     #[serde(deserialize_with = "validate::non_negative")]
     pub max_delay: f64,
+    /// Force-regulation window `[start, end)` of the contact metrics (runs with a contact
+    /// surface only), s.
+    pub contact_window: [f64; 2],
 }
 
 impl Default for MetricsConfig {
@@ -45,6 +48,7 @@ impl Default for MetricsConfig {
             stable_start: 20.0,
             stable_late_start: 21.0,
             max_delay: 0.5,
+            contact_window: [20.0, 50.0],
         }
     }
 }
@@ -135,6 +139,9 @@ pub struct Metrics {
     pub figure10_y: Figure10,
     /// Observers.
     pub observer: ObserverMetrics,
+    /// Force against a real surface (`None` without a contact surface).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub contact: Option<crate::contact_metrics::ContactMetrics>,
 }
 
 struct Windows {
@@ -316,6 +323,7 @@ pub fn compute(rows: &[Sample], cfg: &MetricsConfig, ref_pos: [f64; 3], h: f64) 
         force,
         figure10_y,
         observer,
+        contact: crate::contact_metrics::compute(rows, cfg.contact_window),
     }
 }
 

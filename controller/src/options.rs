@@ -76,6 +76,18 @@ pub enum EsoInput {
     Commanded,
 }
 
+/// What the force law of eq. (5) regulates (MODEL.md §11.5).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ForceFeedback {
+    /// The paper: θ_d = atan(F_d / (m g)), the estimate F = m g tan θ only (default).
+    #[default]
+    Estimate,
+    /// θ_d = atan(F_c / (m g)) with F_c = F_d + k_p e + k_i ∫e, e = F_d − F_meas from the
+    /// board's sensor (the integral runs only in force mode while F_meas > 10 % of F_d).
+    Measured,
+}
+
 /// All interpretation options of one run.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -95,6 +107,14 @@ pub struct Options {
     pub u4_scaling: U4Scaling,
     /// Position-ESO input.
     pub eso_input: EsoInput,
+    /// What the force law regulates.
+    pub force_feedback: ForceFeedback,
+    /// Proportional gain k_p of the measured-force correction (dimensionless).
+    #[serde(deserialize_with = "amsim_plant::validate::non_negative")]
+    pub force_kp: f64,
+    /// Integral gain k_i of the measured-force correction, 1/s.
+    #[serde(deserialize_with = "amsim_plant::validate::non_negative")]
+    pub force_ki: f64,
 }
 
 impl Default for Options {
@@ -107,6 +127,9 @@ impl Default for Options {
             rate_filter_tau: 0.01,
             u4_scaling: U4Scaling::Restored,
             eso_input: EsoInput::Realized,
+            force_feedback: ForceFeedback::Estimate,
+            force_kp: 0.0,
+            force_ki: 1.0,
         }
     }
 }

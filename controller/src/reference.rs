@@ -148,10 +148,7 @@ impl ReferenceConfig {
 impl ReferenceConfig {
     /// Index of the phase in effect at `t` (the first one before its start).
     fn phase_index(&self, t: f64) -> usize {
-        self.phases
-            .iter()
-            .rposition(|p| p.start <= t)
-            .unwrap_or(0)
+        self.phases.iter().rposition(|p| p.start <= t).unwrap_or(0)
     }
 
     /// The desired force a phase starts from: the previous phase's target if that was a force

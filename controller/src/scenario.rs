@@ -418,7 +418,10 @@ mod tests {
         let e = err("[contact]\nstiffness = -1\n");
         assert!(e.contains("stiffness") && e.contains(">= 0"), "{e}");
         let e = err("[contact]\nmodel = \"rubber\"\n");
-        assert!(e.contains("kelvin_voigt") && e.contains("hunt_crossley"), "{e}");
+        assert!(
+            e.contains("kelvin_voigt") && e.contains("hunt_crossley"),
+            "{e}"
+        );
         let e = err("[contact.sensor]\nrate = -5\n");
         assert!(e.contains("rate"), "{e}");
         let e = err("[[reference.phases]]\nstart = 5.0\n[[reference.phases]]\nstart = 1.0\n");

@@ -10,6 +10,9 @@ pub struct Measurement {
     pub t: f64,
     /// Measured state (exact in the paper scenario).
     pub state: State,
+    /// The board sensor's contact-force reading F_meas, N (0 without a contact surface; only
+    /// the `force_feedback = "measured"` option uses it).
+    pub force: f64,
 }
 
 /// The observers' estimates at sample `k`.

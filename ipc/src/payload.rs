@@ -50,6 +50,8 @@ pub struct MeasurementMsg {
     pub t: f64,
     /// Measured state.
     pub state: [f64; 12],
+    /// The board sensor's force reading F_meas, N.
+    pub force: f64,
     /// The command the plant actually held over [t_{k-1}, t_k] (the observer's input;
     /// all zeros at k = 0, like the in-process loop).
     pub applied: WireCommand,
@@ -63,6 +65,7 @@ impl MeasurementMsg {
         Measurement {
             t: self.t,
             state: State(self.state),
+            force: self.force,
         }
     }
 }

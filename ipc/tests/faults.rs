@@ -9,7 +9,7 @@ use amsim_ipc::spec::{Mode, Role};
 use common::*;
 
 /// Row bytes of the binary log (for "the run is under way").
-const ROW_BYTES: u64 = 43 * 8;
+const ROW_BYTES: u64 = amsim_controller::sample::NUM_COLUMNS as u64 * 8;
 
 fn kill_mid_run(role: Role, mode: Mode, sig: i32) {
     let _serial = serial();

@@ -18,7 +18,7 @@ pub mod inversion;
 pub mod surface;
 
 use crate::gains::AllGains;
-use crate::options::{DesiredRate, Options, U4Scaling};
+use crate::options::{DesiredRate, ForceFeedback, Options, U4Scaling};
 use crate::signals::{Command, Estimates, LawDiagnostics, Measurement, ReferenceSample};
 use crate::trig::AttitudeTrig;
 use amsim_plant::PlantParams;
@@ -109,6 +109,8 @@ pub struct LawState {
     pub started: bool,
     /// How many samples hit the `cφ cθ` guard.
     pub tilt_guard_hits: u64,
+    /// ∫(F_d − F_meas) of the measured-force correction, N·s (0 outside force mode).
+    pub force_integral: f64,
 }
 
 /// Which position law runs.
@@ -236,6 +238,30 @@ impl ControlLaw {
         }
     }
 
+    /// The force the force law turns into a pitch: F_d (the paper), or F_d corrected by the
+    /// measured force (`force_feedback = "measured"`); advances the correction's integral.
+    #[inline(always)]
+    fn force_command(&mut self, meas: &Measurement, r: &ReferenceSample) -> f64 {
+        if self.options.force_feedback == ForceFeedback::Estimate {
+            return r.force;
+        }
+        if !r.force_mode {
+            self.state.force_integral = 0.0;
+            return r.force;
+        }
+        let (kp, ki) = (self.options.force_kp, self.options.force_ki);
+        let e = r.force - meas.force;
+        let cmd = r.force + kp * e + ki * self.state.force_integral;
+        // Integrate only in contact with a force to regulate, and keep the integral's share
+        // within ±50 % of F_d (anti-windup: bounces and the approach gap do not wind it up).
+        if r.force > 0.0 && meas.force > 0.1 * r.force && ki > 0.0 {
+            let bound = 0.5 * r.force / ki;
+            self.state.force_integral =
+                (self.state.force_integral + self.h * e).clamp(-bound, bound);
+        }
+        cmd
+    }
+
     /// The command for measurement `meas`, estimates `est` and references `r`.
     #[inline]
     pub fn compute(
@@ -307,9 +333,10 @@ impl ControlLaw {
             tilt
         };
         let u1 = m.m * virt[2] / tilt;
+        let force_cmd = self.force_command(meas, r);
         let force_pitch = r
             .force_mode
-            .then(|| self.force_pitch.get(r.force, m.m, m.g));
+            .then(|| self.force_pitch.get(force_cmd, m.m, m.g));
         let force_theta = force_pitch.map(|(theta, _)| theta);
         let (phi_d, theta_d) =
             desired_angles(self.options.angle_inversion, m.m, u1, virt, force_theta);

@@ -56,6 +56,7 @@ fn main() {
             let meas = Measurement {
                 t: k as f64 * h,
                 state: State(*x),
+                force: 0.0,
             };
             let out = stack.sample(black_box(&meas), &applied);
             applied = black_box(out.command);

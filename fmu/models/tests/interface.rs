@@ -11,7 +11,7 @@ use amsim_fmi2::{Model, VariableTable};
 use amsim_fmu_models::{params, ControllerFmu, PlantFmu};
 
 /// Bump together with the GUIDs when an FMU-state layout changes.
-const STATE_LAYOUT: u32 = 1;
+const STATE_LAYOUT: u32 = 2;
 
 #[test]
 fn guids_end_in_the_interface_fingerprint() {
@@ -61,7 +61,8 @@ fn parameter_start_values_are_the_paper_scenario() {
 
 #[test]
 fn every_scenario_key_of_the_controller_is_a_parameter() {
-    // Keys the controller does not use: duration, substeps, initial state, disturbance, metrics.
+    // Keys the controller does not use: duration, substeps, initial state, disturbance, contact
+    // surface, metrics.
     let toml: toml::Table = toml::from_str(&Scenario::paper().to_toml()).unwrap();
     let mut keys = Vec::new();
     fn walk(prefix: &str, t: &toml::Table, out: &mut Vec<String>) {
@@ -81,7 +82,7 @@ fn every_scenario_key_of_the_controller_is_a_parameter() {
     let names: Vec<&str> = ControllerFmu::variables().iter().map(|v| v.name).collect();
     for k in keys {
         let unused = ["simulation.duration", "simulation.substeps"].contains(&k.as_str())
-            || ["initial.", "disturbance", "metrics."]
+            || ["initial.", "disturbance", "contact.", "metrics."]
                 .iter()
                 .any(|p| k.starts_with(p));
         assert_eq!(names.contains(&k.as_str()), !unused, "scenario key {k}");
@@ -177,7 +178,8 @@ fn check_description<M: Model>() {
 fn model_descriptions_are_consistent_with_the_tables() {
     check_description::<ControllerFmu>();
     check_description::<PlantFmu>();
-    // Direct feedthrough: the controller's U1 depends on all 19 inputs; the plant's state on none.
+    // Direct feedthrough: the controller's U1 depends on all 20 inputs (12 measured states,
+    // F_meas, 7 references); the plant's state on none.
     let xml = model_description::<ControllerFmu>();
     let u1 = ControllerFmu::variables()
         .iter()
@@ -195,7 +197,7 @@ fn model_descriptions_are_consistent_with_the_tables() {
         .split('"')
         .next()
         .unwrap();
-    assert_eq!(deps.split(' ').count(), 19, "{line}");
+    assert_eq!(deps.split(' ').count(), 20, "{line}");
     let xml = model_description::<PlantFmu>();
     let x = PlantFmu::variables()
         .iter()

@@ -97,6 +97,7 @@ fn delayed_run(sc: &Scenario, kind: ControllerKind) -> Vec<Sample> {
         let seen = Measurement {
             t: now.t,
             state: if k == 0 { now.state } else { prev },
+            force: 0.0,
         };
         let truth = plant.truth(k);
         let out = ctl.sample(&seen, &applied);

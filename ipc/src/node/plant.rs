@@ -188,6 +188,7 @@ fn publish(
         k,
         t: meas.t,
         state: meas.state.0,
+        force: meas.force,
         applied: WireCommand::from(*applied),
         sent_ns: now_ns(),
     })

@@ -49,6 +49,8 @@ pub struct ControllerFmu {
     params: ParamStore,
     /// Measured state inputs, in [`amsim_plant::STATE_NAMES`] order.
     pub(crate) meas: [f64; 12],
+    /// The board sensor's force reading F_meas (for `options.force_feedback = measured`).
+    pub(crate) force_meas: f64,
     /// External references `[x_d, y_d, z_d, psi_d, F_d, dF_d/dt]`.
     pub(crate) refs: [f64; 6],
     /// External force-mode flag.
@@ -76,7 +78,7 @@ impl HasParams for ControllerFmu {
 
 /// The controller's GUID. Change it (and the fingerprint test) whenever the variables or the
 /// FMU-state layout change.
-pub const GUID: &str = "amsim-controller-fmi2-v1-i0377e253a0e70c44";
+pub const GUID: &str = "amsim-controller-fmi2-v2-icbe79ed09c32c7b0";
 
 impl ControllerFmu {
     /// The scenario and law the parameters describe.
@@ -153,6 +155,7 @@ impl ControllerFmu {
         let state = State(self.meas);
         let refs = self.refs;
         let force_mode = self.force_mode;
+        let force_meas = self.force_meas;
         let run = self.running()?;
         if run.published.is_some() {
             run.stack.restore(&run.base);
@@ -162,6 +165,7 @@ impl ControllerFmu {
         let meas = Measurement {
             t: run.k as f64 * run.h,
             state,
+            force: force_meas,
         };
         let out = if run.external {
             let reference = ReferenceSample {
@@ -263,6 +267,7 @@ impl Model for ControllerFmu {
         Self {
             params: ParamStore::new::<Self>(),
             meas: [0.0; 12],
+            force_meas: 0.0,
             refs: [0.0; 6],
             force_mode: false,
             inputs_changed: false,

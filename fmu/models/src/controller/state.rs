@@ -25,6 +25,8 @@ pub struct StackState {
     pub law_started: bool,
     /// Tilt-guard counter.
     pub tilt_guard_hits: u64,
+    /// Integral of the measured-force correction.
+    pub force_integral: f64,
 }
 
 impl From<&(ObserverState, LawState)> for StackState {
@@ -36,6 +38,7 @@ impl From<&(ObserverState, LawState)> for StackState {
             desired_rate,
             started: law_started,
             tilt_guard_hits,
+            force_integral,
         } = *l;
         Self {
             channels,
@@ -45,6 +48,7 @@ impl From<&(ObserverState, LawState)> for StackState {
             desired_rate,
             law_started,
             tilt_guard_hits,
+            force_integral,
         }
     }
 }
@@ -62,6 +66,7 @@ impl From<&StackState> for (ObserverState, LawState) {
                 desired_rate: s.desired_rate,
                 started: s.law_started,
                 tilt_guard_hits: s.tilt_guard_hits,
+                force_integral: s.force_integral,
             },
         )
     }

@@ -106,6 +106,10 @@ pub static VARIABLES: &[V] = &[
         "[option] time constant of the desired-angle dirty derivative"),
     param!(String "options.u4_scaling", "restored", &["restored", "printed"],
         "[option] U4 = -(L+v) Iz / l (restored, default) or -(L+v) Iz (printed)"),
+    param!(String "options.force_feedback", "estimate", &["estimate", "measured"],
+        "Force law: estimate (the paper, theta_d = atan(F_d/(m g))) or measured (PI correction on F_d - F_meas)"),
+    param!(Real "options.force_kp", None, 0.0, "Measured-force correction: proportional gain"),
+    param!(Real "options.force_ki", Some("1/s"), 1.0, "Measured-force correction: integral gain"),
     param!(String "options.eso_input", "realized", &["realized", "commanded"],
         "[option] position-ESO input: realized from U1 and attitude (default) or the commanded u_i"),
     param!(Real "cngftsm.position.lambda", Some("m/s2"), 10.0, "Position NGFTSM: switching gain lambda (Table 2)"),
@@ -151,6 +155,22 @@ pub static VARIABLES: &[V] = &[
     meas!(9, "p", "rad/s", "Measured roll rate dphi/dt"),
     meas!(10, "q", "rad/s", "Measured pitch rate dtheta/dt"),
     meas!(11, "r", "rad/s", "Measured yaw rate dpsi/dt"),
+    V {
+        name: "F_meas",
+        description: "The board sensor's contact-force reading (used if options.force_feedback = measured)",
+        causality: Causality::Input,
+        variability: Variability::Continuous,
+        access: Access::Real {
+            unit: Some("N"),
+            start: 0.0,
+            get: |m, _| Ok(m.force_meas),
+            set: Some(|m, _, v| {
+                m.force_meas = v;
+                m.inputs_changed = true;
+            }),
+        },
+        dependencies: Dependencies::None,
+    },
     reference!(0, "x_d", "m", "Reference x_d (used if external_references)"),
     reference!(1, "y_d", "m", "Reference y_d (used if external_references)"),
     reference!(2, "z_d", "m", "Reference z_d (used if external_references)"),

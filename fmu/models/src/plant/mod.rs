@@ -20,7 +20,7 @@ use serde::{Deserialize, Serialize};
 
 /// The plant's GUID. Change it (and the fingerprint test) whenever the variables or the
 /// FMU-state layout change.
-pub const GUID: &str = "amsim-plant-fmi2-v1-ic29e29067ec718c2";
+pub const GUID: &str = "amsim-plant-fmi2-v2-idf2d90f36666335a";
 
 #[derive(Debug, Clone)]
 struct Run {
@@ -44,8 +44,8 @@ pub struct PlantFmu {
 pub struct PlantState {
     /// Start time of the experiment, s.
     pub start_time: f64,
-    /// `(k, state)` once initialization has started.
-    pub run: Option<(u64, [f64; 12])>,
+    /// `(k, state, held force-sensor reading)` once initialization has started.
+    pub run: Option<(u64, [f64; 12], f64)>,
 }
 
 impl VariableTable for PlantFmu {
@@ -122,6 +122,20 @@ impl PlantFmu {
     pub fn configuration(&self) -> Result<amsim_controller::Scenario, String> {
         let mut sc = params::scenario(self, "amsim_plant", variables::is_scenario_key, false)?;
         sc.disturbance = self.disturbance()?;
+        let vector = |name: &str| {
+            ["x", "y", "z"].map(|c| params::real_param(self, &format!("contact.{name}.{c}")))
+        };
+        sc.contact.point = vector("point");
+        sc.contact.normal = vector("normal");
+        let n = sc.contact.normal;
+        if !(n.iter().all(|c| c.is_finite()) && n.iter().any(|&c| c != 0.0)) {
+            return Err(format!(
+                "parameters contact.normal.x/y/z: must be a non-zero direction, got {n:?}"
+            ));
+        }
+        if !sc.contact.point.iter().all(|c| c.is_finite()) {
+            return Err("parameters contact.point.x/y/z: must be finite".to_string());
+        }
         Ok(sc)
     }
 
@@ -173,6 +187,7 @@ impl PlantFmu {
         Ok(run.stack.plant.disturbance_at(t)[3 + j])
     }
 
+    /// The paper's force estimate m g tan θ (output `F`).
     pub(crate) fn contact_force(&mut self) -> Result<f64, String> {
         let run = self.running()?;
         let p = run.stack.plant.params();
@@ -240,10 +255,12 @@ impl Model for PlantFmu {
         })?;
         let cmd = Command { u, virt: [0.0; 3] };
         let before: State = *run.stack.plant.state();
+        let hold = run.stack.sensor_hold();
         let k0 = run.k;
         for _ in 0..n {
             if let Err(d) = run.stack.advance(run.k, &cmd) {
                 run.stack.plant.set_state(before);
+                run.stack.set_sensor_hold(hold);
                 run.k = k0;
                 return Err(StepError::Diverged(format!(
                     "the plant diverged: {d}; the state is kept at t = {} s",
@@ -265,7 +282,10 @@ impl Model for PlantFmu {
     fn save(&self) -> PlantState {
         PlantState {
             start_time: self.start_time,
-            run: self.run.as_ref().map(|r| (r.k, r.stack.plant.state().0)),
+            run: self
+                .run
+                .as_ref()
+                .map(|r| (r.k, r.stack.plant.state().0, r.stack.sensor_hold())),
         }
     }
 
@@ -276,11 +296,12 @@ impl Model for PlantFmu {
                 self.run = None;
                 self.params.mark_changed();
             }
-            Some((k, x)) => {
+            Some((k, x, hold)) => {
                 self.build()?;
                 let run = self.run.as_mut().ok_or("not built")?;
                 run.k = k;
                 run.stack.plant.set_state(State(x));
+                run.stack.set_sensor_hold(hold);
             }
         }
         Ok(())

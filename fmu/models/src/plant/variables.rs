@@ -96,6 +96,25 @@ pub static VARIABLES: &[V] = &[
     param!(Real "disturbance.attitude.omega", Some("rad/s"), 0.5, "Paper profile, roll/pitch/yaw: angular frequency"),
     param!(Real "disturbance.attitude.t1", Some("s"), 10.0, "Paper profile, roll/pitch/yaw: end of the constant branch"),
     param!(Real "disturbance.attitude.t2", Some("s"), 20.0, "Paper profile, roll/pitch/yaw: end of the cosine branch"),
+    param!(Boolean "contact.enabled", false, "Contact surface (the board) present"),
+    param!(Real "contact.point.x", Some("m"), 0.0, "A point of the contact plane: x"),
+    param!(Real "contact.point.y", Some("m"), 0.0, "A point of the contact plane: y"),
+    param!(Real "contact.point.z", Some("m"), 0.0, "A point of the contact plane: z"),
+    param!(Real "contact.normal.x", None, -1.0, "Plane normal (wall towards vehicle, normalised; not zero): x"),
+    param!(Real "contact.normal.y", None, 0.0, "Plane normal: y"),
+    param!(Real "contact.normal.z", None, 0.0, "Plane normal: z"),
+    param!(Real "contact.arm_length", Some("m"), 0.2, "Effective arm length L beyond the body (tool tip = p + L b1)"),
+    param!(String "contact.model", "kelvin_voigt", &["kelvin_voigt", "hunt_crossley"],
+        "Normal-force law: kelvin_voigt max(0, k d + c d') or hunt_crossley max(0, k d^e (1 + lambda d'))"),
+    param!(Real "contact.stiffness", None, 2000.0, "Contact stiffness k (N/m, or N/m^e for hunt_crossley)"),
+    param!(Real "contact.damping", None, 60.0, "Contact damping c (N.s/m, or lambda in s/m for hunt_crossley)"),
+    param!(Real "contact.exponent", None, 1.5, "Hunt-Crossley exponent e"),
+    param!(Real "contact.friction", None, 0.3, "Coulomb friction coefficient mu"),
+    param!(Real "contact.friction_velocity", Some("m/s"), 0.01, "Friction regularisation speed v_s"),
+    param!(Boolean "contact.moment", true, "The contact force's moment about the centre of mass acts on the attitude"),
+    param!(Real "contact.sensor.rate", Some("1/s"), 200.0, "Force sensor sample rate, Sa/s (held between samples; 0: every period h)"),
+    param!(Real "contact.sensor.noise", Some("N"), 0.0, "Force sensor Gaussian noise sigma"),
+    param!(Integer "contact.sensor.seed", 0, "Force sensor noise seed"),
     input!(0, "U1", "N", "Total thrust U1, held over the step"),
     input!(1, "U2", "N.m", "Roll torque U2"),
     input!(2, "U3", "N.m", "Pitch torque U3"),
@@ -118,6 +137,20 @@ pub static VARIABLES: &[V] = &[
         Dependencies::None,
         "Contact force as the paper reports it, m g tan(theta)",
         |m| m.contact_force()
+    ),
+    out!(
+        "F_contact",
+        "N",
+        Dependencies::None,
+        "True normal contact force at the tool tip (0 without contact)",
+        |m| m.truth().map(|t| t.contact)
+    ),
+    out!(
+        "F_meas",
+        "N",
+        Dependencies::None,
+        "The board sensor's reading of the contact force (held between sensor samples, with noise)",
+        |m| m.truth().map(|t| t.measured)
     ),
     out!(
         "Fx_thrust",
@@ -191,7 +224,10 @@ pub static VARIABLES: &[V] = &[
     ),
 ];
 
-/// Whether a parameter is a scenario key (the disturbance ones are assembled separately).
+/// Whether a parameter is a scenario key (the disturbance ones and the plane's vector
+/// components are assembled separately).
 pub fn is_scenario_key(name: &str) -> bool {
-    !name.starts_with("disturbance.")
+    !(name.starts_with("disturbance.")
+        || name.starts_with("contact.point.")
+        || name.starts_with("contact.normal."))
 }
