@@ -51,7 +51,7 @@ enum Command {
 
 #[derive(Subcommand)]
 enum ScenarioCommand {
-    /// Print an embedded scenario (default: paper) as TOML.
+    /// Print an embedded scenario (paper or wall; default: paper) as TOML.
     Show {
         /// Embedded scenario name.
         #[arg(default_value = "paper")]
@@ -61,7 +61,7 @@ enum ScenarioCommand {
 
 #[derive(Args, Clone, Default)]
 struct RunArgs {
-    /// Scenario: an embedded name (paper) or a TOML file. Keys it omits keep the paper values.
+    /// Scenario: an embedded name (paper, wall) or a TOML file. Keys it omits keep the paper values.
     #[arg(long, short)]
     scenario: Option<String>,
     /// Override one scenario key, e.g. --set cngftsm.position.lambda=12 (repeatable).

@@ -11,6 +11,8 @@
 //! | `force.png`          | contact force F against F_d, and the thrust U1 (Fig. 8)                |
 //! | `force_zoom.png`     | F against F_d and the error F − F_d, force mode only                   |
 //! | `disturbance.png`    | D_z/m against its ESO estimate, L_φ against its estimate (Fig. 9)      |
+//! | `contact_force.png`  | with a contact surface only: per controller the sensor's F_meas, the   |
+//! |                      | estimate F = m g tan θ and F_d; and F − F_contact (Fig. 14)            |
 //!
 //! Each run is drawn in a fixed colour per controller label (CNGFTSM red, GFTSM blue, CNSM green,
 //! CPID orange, IBC purple; other labels take further colours), the first run on top.
@@ -121,6 +123,9 @@ fn figures(runs: &[Run<'_>], reference: [f64; 3]) -> Vec<Figure> {
         force_zoom(runs),
         disturbance(runs),
     ]
+    .into_iter()
+    .chain(contact_force(runs))
+    .collect()
 }
 
 /// A polyline in data coordinates.
@@ -545,6 +550,87 @@ fn force_zoom(runs: &[Run<'_>]) -> Figure {
         panels: vec![a, b],
         legend,
     }
+}
+
+const ESTIMATE_STYLE: Style = Style {
+    color: RGBColor(40, 40, 40),
+    width: 2,
+    dashed: false,
+};
+
+/// Figure 14 of the paper for every run against a real surface: the board sensor's F_meas,
+/// the estimate m g tan θ and F_d, from 1 s before force mode to 1 s after it; and the
+/// estimate's error against the true force. `None` if no run touched a surface.
+fn contact_force(runs: &[Run<'_>]) -> Option<Figure> {
+    let touched = |r: &Run<'_>| r.rows.iter().any(|s| s.F_contact > 0.0 || s.F_meas != 0.0);
+    if !runs.iter().any(touched) {
+        return None;
+    }
+    let rows = longest(runs)?;
+    let (t0, t1) = time_span(runs)?;
+    let start = position_mode_end(rows).map_or(t0, |t| (t - 1.0).max(t0));
+    let end = rows
+        .iter()
+        .rev()
+        .find(|s| s.F_d.is_finite() && s.F_d != 0.0)
+        .map_or(t1, |s| (s.t + 1.0).min(t1));
+    let fd_max = rows
+        .iter()
+        .filter(|s| s.F_d.is_finite())
+        .fold(0.0f64, |m, s| m.max(s.F_d.abs()));
+    let y_range = Some((-1.0, fd_max * 1.6 + 1.0));
+    let mut panels: Vec<Panel> = (0..runs.len())
+        .map(|i| {
+            let run = &runs[i];
+            let mut meas_style = run_style(runs, i);
+            meas_style.width = 1;
+            let lines = vec![
+                Line {
+                    segments: time_series(run.rows, |s| s.F_meas),
+                    style: meas_style,
+                },
+                Line {
+                    segments: time_series(run.rows, |s| s.F),
+                    style: ESTIMATE_STYLE,
+                },
+                Line {
+                    segments: time_series(run.rows, |s| s.F_d),
+                    style: REF_STYLE,
+                },
+            ];
+            let mut p = panel(
+                &format!("{}: F_meas, F = m g tan θ, F_d", run.label),
+                "F [N]",
+                lines,
+            );
+            p.x_range = Some((start, end));
+            p.y_range = y_range;
+            p
+        })
+        .collect();
+    let mut err = run_lines(runs, |s| s.F - s.F_contact);
+    err.push(hline(0.0, start, end));
+    let mut e = panel(
+        "estimate error F − F_contact (m g tan θ against the true force)",
+        "F − F_contact [N]",
+        err,
+    );
+    e.x_range = Some((start, end));
+    e.y_range = Some((-2.0, 2.0));
+    panels.push(e);
+    let rows_n = panels.len().div_ceil(2);
+    let mut legend = run_legend(runs);
+    legend.push(("F = m g tan θ".into(), Glyph::Line(ESTIMATE_STYLE)));
+    legend.push(("desired F_d".into(), Glyph::Line(REF_STYLE)));
+    Some(Figure {
+        file: "contact_force.png",
+        title:
+            "Measured vs estimated contact force (cf. paper Fig. 14); thin coloured: sensor F_meas"
+                .into(),
+        grid: (rows_n, 2),
+        panels,
+        legend,
+    })
 }
 
 fn disturbance(runs: &[Run<'_>]) -> Figure {

@@ -23,19 +23,15 @@ pub struct Outcome {
 /// Run every controller of `kinds` on the scenario, in parallel threads.
 pub fn run_all(sc: &LoadedScenario, kinds: &[ControllerKind]) -> Vec<Outcome> {
     let s = &sc.scenario;
-    let r = &s.reference;
+    // The set-point at t = 0 (the paper's constant one; a phased reference's first phase).
+    let ref_pos = s.reference.at(0.0).pos;
     std::thread::scope(|scope| {
         let handles: Vec<_> = kinds
             .iter()
             .map(|&kind| {
                 scope.spawn(move || {
                     let log = simulate(s, kind);
-                    let metrics = metrics::compute(
-                        &log.rows,
-                        &s.metrics,
-                        [r.x_d, r.y_d, r.z_d],
-                        s.simulation.h,
-                    );
+                    let metrics = metrics::compute(&log.rows, &s.metrics, ref_pos, s.simulation.h);
                     Outcome { kind, log, metrics }
                 })
             })
@@ -122,7 +118,7 @@ pub fn write_outputs(out: &Path, sc: &LoadedScenario, outcomes: &[Outcome]) -> R
 }
 
 fn write_plots(out: &Path, sc: &LoadedScenario, outcomes: &[Outcome]) -> Result<Vec<PathBuf>> {
-    let r = &sc.scenario.reference;
+    let ref_pos = sc.scenario.reference.at(0.0).pos;
     let runs: Vec<crate::plots::Run<'_>> = outcomes
         .iter()
         .map(|o| crate::plots::Run {
@@ -130,5 +126,5 @@ fn write_plots(out: &Path, sc: &LoadedScenario, outcomes: &[Outcome]) -> Result<
             rows: &o.log.rows,
         })
         .collect();
-    Ok(crate::plots::write_all(out, &runs, [r.x_d, r.y_d, r.z_d])?)
+    Ok(crate::plots::write_all(out, &runs, ref_pos)?)
 }

@@ -108,6 +108,57 @@ fn scenario_show_prints_the_embedded_paper_scenario() {
 }
 
 #[test]
+fn the_wall_scenario_is_shown_and_simulated_with_the_contact_columns() {
+    let dir = temp_dir("wall");
+    let out = amsim(&dir, &["scenario", "show", "wall"]);
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert_eq!(
+        Scenario::parse(&text, "stdout", &[]).unwrap(),
+        Scenario::wall()
+    );
+    let run = amsim(
+        &dir,
+        &[
+            "simulate",
+            "--controller",
+            "cngftsm",
+            "--scenario",
+            "wall",
+            "--set",
+            "simulation.duration=20",
+            "--out",
+            "o",
+        ],
+    );
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let csv = std::fs::read_to_string(dir.join("o/cngftsm.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    assert_eq!(&header[header.len() - 2..], ["F_meas", "F_contact"]);
+    let fc = header.iter().position(|c| *c == "F_contact").unwrap();
+    let last: Vec<f64> = csv
+        .lines()
+        .last()
+        .unwrap()
+        .split(',')
+        .map(|v| v.parse().unwrap())
+        .collect();
+    assert!(
+        (last[fc] - 5.0).abs() < 0.1,
+        "F_contact at 20 s: {}",
+        last[fc]
+    );
+    assert!(dir.join("o/contact_force.png").exists());
+    let metrics = std::fs::read_to_string(dir.join("o/metrics.json")).unwrap();
+    assert!(metrics.contains("\"contact\""));
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
 fn a_bad_scenario_file_is_rejected_with_file_line_and_key() {
     let dir = temp_dir("bad");
     std::fs::write(

@@ -54,7 +54,7 @@ pub struct SensorParams {
 }
 
 /// The noise stream of the contact-force sensor.
-pub const SENSOR_STREAM: u64 = 0x464d_6561_73; // "FMeas"
+pub const SENSOR_STREAM: u64 = 0x0046_4d65_6173; // ASCII "FMeas"
 
 impl Default for SensorParams {
     /// 200 Sa/s (the paper's acquisition card), no noise, seed 0.
@@ -237,7 +237,11 @@ impl Surface {
     pub fn force(&self, x: &[f64; 12]) -> Option<ContactForce> {
         let c = &self.params;
         let (tip, vtip) = self.tip(x);
-        let rel = [tip[0] - c.point[0], tip[1] - c.point[1], tip[2] - c.point[2]];
+        let rel = [
+            tip[0] - c.point[0],
+            tip[1] - c.point[1],
+            tip[2] - c.point[2],
+        ];
         let delta = -dot(rel, self.n);
         if delta <= 0.0 {
             return None;
@@ -353,7 +357,11 @@ mod tests {
         x[Q] = 0.7;
         x[R] = -0.4;
         let (tip, v) = s.tip(&x);
-        let b1 = [0.5f64.cos() * 0.3f64.cos(), 0.5f64.sin() * 0.3f64.cos(), -0.3f64.sin()];
+        let b1 = [
+            0.5f64.cos() * 0.3f64.cos(),
+            0.5f64.sin() * 0.3f64.cos(),
+            -0.3f64.sin(),
+        ];
         for i in 0..3 {
             assert!((tip[i] - 0.2 * b1[i]).abs() < 1e-15);
         }

@@ -196,7 +196,10 @@ mod tests {
         assert!((delta - want / 2000.0).abs() < 1e-12, "{delta}");
         let (fn_, delta, want) = static_push(ContactModel::HuntCrossley, 1e5, 50.0);
         assert!((fn_ - want).abs() < 1e-9, "{fn_}");
-        assert!((delta - (want / 1e5).powf(1.0 / 1.5)).abs() < 1e-12, "{delta}");
+        assert!(
+            (delta - (want / 1e5).powf(1.0 / 1.5)).abs() < 1e-12,
+            "{delta}"
+        );
     }
 
     #[test]

@@ -157,7 +157,8 @@ pub static VARIABLES: &[V] = &[
     meas!(11, "r", "rad/s", "Measured yaw rate dpsi/dt"),
     V {
         name: "F_meas",
-        description: "The board sensor's contact-force reading (used if options.force_feedback = measured)",
+        description:
+            "The board sensor's contact-force reading (used if options.force_feedback = measured)",
         causality: Causality::Input,
         variability: Variability::Continuous,
         access: Access::Real {
