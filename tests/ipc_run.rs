@@ -119,6 +119,37 @@ fn lockstep_csv_equals_simulate_csv_byte_for_byte_for_every_controller() {
 }
 
 #[test]
+fn lockstep_wall_run_with_measured_force_feedback_equals_simulate_byte_for_byte() {
+    // The board sensor's F_meas travels plant → controller in the measurement message.
+    let dir = temp_dir("wall");
+    let args = [
+        "--scenario",
+        "wall",
+        "--set",
+        "options.force_feedback=measured",
+        "--set",
+        "simulation.duration=20",
+    ];
+    let sim = dir.join("sim");
+    let mut a = vec!["simulate", "-c", "cngftsm", "-o", sim.to_str().unwrap()];
+    a.extend(args);
+    let o = output(&a);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let run = dir.join("run");
+    let mut a = vec!["run", "-c", "cngftsm", "-o", run.to_str().unwrap()];
+    a.extend(args);
+    let o = output(&a);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let x = std::fs::read(sim.join("cngftsm.csv")).unwrap();
+    let y = std::fs::read(run.join("cngftsm.csv")).unwrap();
+    assert!(x == y, "CSVs differ");
+    let rows = amsim::csv::read_file(&run.join("cngftsm.csv")).unwrap();
+    assert!(rows.iter().any(|r| r.F_meas > 4.0));
+    assert_no_leftovers(&run_json(&run));
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
 fn sigint_to_the_orchestrator_stops_every_node_and_keeps_a_valid_partial_csv() {
     let out = temp_dir("sigint");
     let mut child = amsim()
