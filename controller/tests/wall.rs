@@ -1,7 +1,7 @@
 //! The contact surface in closed loop (MODEL.md §11): the embedded wall scenario holds the
 //! measured force within ±5 % of F_d with CNGFTSM, the paper scenario is unchanged by a
-//! disabled or never-touched wall (bit for bit), the board sensor holds its reading between
-//! samples and its noise is reproduced by its seed.
+//! disabled or never-touched wall and equal to the run before the extension (bit for bit), the
+//! board sensor holds its reading between samples and its noise is reproduced by its seed.
 
 use amsim_controller::{simulate, ControllerKind, Sample, Scenario};
 
@@ -89,6 +89,32 @@ fn a_disabled_or_never_touched_wall_leaves_the_paper_run_bit_identical() {
             assert_eq!((a.F_meas, a.F_contact), (0.0, 0.0));
         }
     }
+}
+
+/// FNV-1a 64 of the 43 MODEL.md §9 columns of the paper run of every controller.
+fn paper_hash() -> u64 {
+    let sc = Scenario::paper();
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for kind in ControllerKind::ALL {
+        for r in &simulate(&sc, kind).rows {
+            for v in r.values().iter().take(43) {
+                for b in v.to_bits().to_le_bytes() {
+                    h ^= u64::from(b);
+                    h = h.wrapping_mul(0x0000_0100_0000_01b3);
+                }
+            }
+        }
+    }
+    h
+}
+
+#[test]
+fn the_paper_run_is_the_run_from_before_the_contact_extension() {
+    // Computed with the same function by the code at d6348dd (the commit this work started
+    // from, before the contact surface existed), all five controllers, 50 001 rows each. Like
+    // every bit-identity claim of amsim it holds on one machine: glibc picks FMA variants of
+    // sin/cos at run time, so another CPU may give other bits for both versions alike.
+    assert_eq!(format!("{:016x}", paper_hash()), "4282c810bf090a89");
 }
 
 #[test]
