@@ -118,7 +118,18 @@ pub fn write_outputs(out: &Path, sc: &LoadedScenario, outcomes: &[Outcome]) -> R
 }
 
 fn write_plots(out: &Path, sc: &LoadedScenario, outcomes: &[Outcome]) -> Result<Vec<PathBuf>> {
-    let ref_pos = sc.scenario.reference.at(0.0).pos;
+    // A phased reference draws only the set-points that are the same in every phase (the
+    // others would be wrong for most of the run; NaN draws nothing).
+    let r = &sc.scenario.reference;
+    let ref_pos: [f64; 3] = std::array::from_fn(|i| {
+        let first = r.at(0.0).pos[i];
+        let constant = r.phases.iter().all(|p| [p.x_d, p.y_d, p.z_d][i] == first);
+        if constant {
+            first
+        } else {
+            f64::NAN
+        }
+    });
     let runs: Vec<crate::plots::Run<'_>> = outcomes
         .iter()
         .map(|o| crate::plots::Run {
