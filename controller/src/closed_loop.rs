@@ -19,7 +19,7 @@ use crate::scenario::Scenario;
 use crate::signals::{Command, Estimates, LawDiagnostics, Measurement, ReferenceSample};
 use crate::trig::AttitudeTrig;
 use amsim_plant::dynamics::thrust_x;
-use amsim_plant::{Plant, State};
+use amsim_plant::{Plant, SensorNoise, State};
 
 /// A run whose state became non-finite.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -111,17 +111,27 @@ impl ControllerStack {
 }
 
 /// The plant side (steps 1 and 4) with the truth it logs.
+///
+/// The plant is the *true* one: `[plant]` with `[mismatch]` applied, the disturbance scaled by
+/// `mismatch.disturbance`, and the rotors of `[actuators]`; the controller side keeps the
+/// nominal `[plant]` as its model. The sensors of `[sensors]` sit here too: [`Self::measure`]
+/// is what the flight computer sees, [`Self::truth`] what really happened (and what is logged).
 #[derive(Debug, Clone)]
 pub struct PlantStack {
     /// The plant.
     pub plant: Plant,
     /// Sample period h, s.
     pub h: f64,
+    /// Sensor noise added by [`Self::measure`].
+    pub sensors: SensorNoise,
 }
 
-/// True disturbances at one sample (what the observers try to estimate).
+/// The truth at one sample: the true state and disturbances (what the observers try to
+/// estimate). The log's state columns are this state, not the (noisy) measurement.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Truth {
+    /// The true state.
+    pub state: State,
     /// D/m of x, y, z, m/s².
     pub d_m: [f64; 3],
     /// Lumped attitude disturbance of φ, θ, ψ, rad/s².
@@ -133,12 +143,14 @@ impl PlantStack {
     pub fn new(scenario: &Scenario) -> Self {
         Self {
             plant: Plant::new(
-                scenario.plant,
-                &scenario.disturbance,
+                scenario.true_plant(),
+                &scenario.true_disturbance(),
                 scenario.initial.state(),
                 scenario.simulation.substeps,
-            ),
+            )
+            .with_actuators(scenario.actuators),
             h: scenario.simulation.h,
+            sensors: scenario.sensors,
         }
     }
 
@@ -148,12 +160,18 @@ impl PlantStack {
         k as f64 * self.h
     }
 
-    /// Step 1: the measurement at sample `k`.
+    /// Step 1: the measurement at sample `k`: the true state plus the sensor noise of
+    /// `(seed, channel, k)` (the true state bit for bit when the sensors are noise-free).
     #[inline]
     pub fn measure(&self, k: u64) -> Measurement {
+        let state = if self.sensors.is_off() {
+            *self.plant.state()
+        } else {
+            self.sensors.measure(self.plant.state(), k)
+        };
         Measurement {
             t: self.time(k),
-            state: *self.plant.state(),
+            state,
         }
     }
 
@@ -163,6 +181,7 @@ impl PlantStack {
         let t = self.time(k);
         let d = self.plant.disturbance_at(t);
         Truth {
+            state: *self.plant.state(),
             d_m: [d[0], d[1], d[2]],
             l: self.plant.lumped_attitude(t),
         }
@@ -200,7 +219,9 @@ impl PlantStack {
     }
 }
 
-/// The logged row of one sample.
+/// The logged row of one sample: time from `meas`, the *true* state from `truth` (with noisy
+/// sensors the measurement differs), and the controller's output. `params` are the true
+/// plant's (F = m g tan θ with the true mass).
 #[inline]
 pub fn assemble_sample(
     params: &amsim_plant::PlantParams,
@@ -208,7 +229,7 @@ pub fn assemble_sample(
     truth: &Truth,
     out: &ControllerOutput,
 ) -> Sample {
-    let s: &State = &meas.state;
+    let s: &State = &truth.state;
     let x = &s.0;
     let c = &out.command;
     let d = &out.diagnostics;

@@ -9,7 +9,9 @@ use crate::gains::{AllGains, CngftsmGains, CnsmGains, CpidGains, IbcGains, Obser
 use crate::metrics::MetricsConfig;
 use crate::options::Options;
 use crate::reference::ReferenceConfig;
-use amsim_plant::{validate, Disturbance, PlantParams, State};
+use amsim_plant::{
+    validate, ActuatorConfig, Disturbance, Mismatch, PlantParams, SensorNoise, State,
+};
 use serde::{Deserialize, Serialize};
 
 /// The embedded paper scenario (MODEL.md §3), with comments.
@@ -98,7 +100,8 @@ impl InitialState {
 pub struct Scenario {
     /// Sampling and integration.
     pub simulation: SimulationConfig,
-    /// Plant parameters (also the controllers' model).
+    /// Nominal plant parameters: the controllers' model, and the true plant unless `[mismatch]`
+    /// says otherwise.
     pub plant: PlantParams,
     /// Initial state.
     pub initial: InitialState,
@@ -120,6 +123,12 @@ pub struct Scenario {
     pub ibc: IbcGains,
     /// Metric settings.
     pub metrics: MetricsConfig,
+    /// Sensor noise on the measurement the controller sees (off in the paper).
+    pub sensors: SensorNoise,
+    /// Rotors: mixer, thrust limits, motor lag (off in the paper).
+    pub actuators: ActuatorConfig,
+    /// How the true plant differs from `[plant]` (factors 1 in the paper).
+    pub mismatch: Mismatch,
 }
 
 /// Why a scenario was rejected.
@@ -167,6 +176,16 @@ impl Scenario {
             cpid: self.cpid,
             ibc: self.ibc,
         }
+    }
+
+    /// The true plant's parameters (`[plant]` with `[mismatch]` applied).
+    pub fn true_plant(&self) -> PlantParams {
+        self.mismatch.apply(&self.plant)
+    }
+
+    /// The true disturbance (`[disturbance]` scaled by `mismatch.disturbance`).
+    pub fn true_disturbance(&self) -> Disturbance {
+        self.disturbance.scaled(self.mismatch.disturbance)
     }
 
     /// Number of sample intervals N = duration / h (rows logged: N + 1).
@@ -227,6 +246,16 @@ impl Scenario {
                 format!(
                     "{} s is not a whole number of sample periods h = {} s",
                     sim.duration, sim.h
+                ),
+            ));
+        }
+        let act = &self.actuators;
+        if act.thrust_max <= act.thrust_min {
+            return Err(inconsistent(
+                "actuators.thrust_max",
+                format!(
+                    "{} N is not above actuators.thrust_min = {} N",
+                    act.thrust_max, act.thrust_min
                 ),
             ));
         }
@@ -375,6 +404,42 @@ mod tests {
     fn duration_must_be_whole_periods() {
         let e = err("[simulation]\nh = 0.003\nduration = 1.0\n");
         assert!(e.contains("simulation.duration"), "{e}");
+    }
+
+    #[test]
+    fn realism_keys_parse_and_bad_values_name_file_line_and_key() {
+        let s = Scenario::parse(
+            "[sensors]\nseed = 7\nattitude = \"uniform\"\nposition_sigma = 0.01\n\
+             [actuators]\nenabled = true\nlayout = \"x\"\ntau = 0.05\n\
+             [mismatch]\nmass = 1.2\ninertia = 0.9\ndisturbance = 1.5\n",
+            "mine.toml",
+            &[],
+        )
+        .unwrap();
+        assert_eq!(s.sensors.seed, 7);
+        assert_eq!(s.sensors.attitude, amsim_plant::AttitudeNoise::Uniform);
+        assert_eq!(s.sensors.attitude_bound, 0.03);
+        assert_eq!(s.actuators.layout, amsim_plant::Layout::X);
+        assert_eq!(s.true_plant().m, 1.8 * 1.2);
+        assert_eq!(s.plant, PlantParams::default());
+        let e = err("[sensors]\nposition_sigma = -0.1\n");
+        assert!(
+            e.contains("line 2") && e.contains("position_sigma") && e.contains(">= 0"),
+            "{e}"
+        );
+        let e = err("[sensors]\nattitude = \"laplace\"\n");
+        assert!(e.contains("attitude") && e.contains("uniform"), "{e}");
+        let e = err("[mismatch]\nmass = 0\n");
+        assert!(
+            e.contains("line 2") && e.contains("mass") && e.contains("> 0"),
+            "{e}"
+        );
+        let e = err("[actuators]\ntau = -1\n");
+        assert!(e.contains("line 2") && e.contains("tau"), "{e}");
+        let e = err("[actuators]\nthrust_min = 5\nthrust_max = 4\n");
+        assert!(e.contains("actuators.thrust_max"), "{e}");
+        let e = err("[sensors]\nseed = -3\n");
+        assert!(e.contains("line 2") && e.contains("seed"), "{e}");
     }
 
     #[test]

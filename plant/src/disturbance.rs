@@ -80,6 +80,38 @@ impl DisturbanceTerm {
         t2: 20.0,
     };
 
+    /// The term with its value multiplied by `f` at every instant.
+    pub fn scaled(&self, f: f64) -> Self {
+        match *self {
+            Self::None => Self::None,
+            Self::Constant { value } => Self::Constant { value: value * f },
+            Self::Paper {
+                base,
+                amplitude,
+                omega,
+                t1,
+                t2,
+            } => Self::Paper {
+                base: base * f,
+                amplitude: amplitude * f,
+                omega,
+                t1,
+                t2,
+            },
+            Self::Sinusoid {
+                amplitude,
+                omega,
+                phase,
+                offset,
+            } => Self::Sinusoid {
+                amplitude: amplitude * f,
+                omega,
+                phase,
+                offset: offset * f,
+            },
+        }
+    }
+
     /// The term's value at time `t`.
     #[inline]
     pub fn eval(&self, t: f64) -> f64 {
@@ -155,6 +187,22 @@ impl Disturbance {
             phi: vec![],
             theta: vec![],
             psi: vec![],
+        }
+    }
+
+    /// Every term of every channel multiplied by `f` (the wind `f` times as strong). `f = 1`
+    /// returns an equal description (`x · 1.0 = x` exactly).
+    pub fn scaled(&self, f: f64) -> Self {
+        let scale = |terms: &Vec<DisturbanceTerm>| -> Vec<DisturbanceTerm> {
+            terms.iter().map(|t| t.scaled(f)).collect()
+        };
+        Self {
+            x: scale(&self.x),
+            y: scale(&self.y),
+            z: scale(&self.z),
+            phi: scale(&self.phi),
+            theta: scale(&self.theta),
+            psi: scale(&self.psi),
         }
     }
 
@@ -258,6 +306,26 @@ mod tests {
         let v = d.profile().eval(t);
         assert_eq!(v[1], 1.5 + (-0.5 + 2.0 * (3.0 * t + 0.25).sin()));
         assert_eq!([v[0], v[2], v[3], v[4], v[5]], [0.0; 5]);
+    }
+
+    #[test]
+    fn scaling_multiplies_every_channel_at_every_instant() {
+        let mut d = Disturbance::default();
+        d.y.push(DisturbanceTerm::Sinusoid {
+            amplitude: 0.5,
+            omega: 2.0,
+            phase: 0.1,
+            offset: 0.25,
+        });
+        d.z = vec![DisturbanceTerm::Constant { value: -1.5 }];
+        assert_eq!(d.scaled(1.0), d);
+        let (p, q) = (d.profile(), d.scaled(1.7).profile());
+        for t in [0.0, 5.0, 10.0, 12.3, 20.0, 33.3] {
+            let (a, b) = (p.eval(t), q.eval(t));
+            for i in 0..6 {
+                assert!((b[i] - 1.7 * a[i]).abs() < 1e-12, "t = {t}, channel {i}");
+            }
+        }
     }
 
     #[test]

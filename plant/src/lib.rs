@@ -1,21 +1,29 @@
 //! The amsim plant: the 6-DoF quadrotor-with-arm model of MODEL.md §1, the disturbance
-//! profiles of §2 and a fixed-step RK4 integrator.
+//! profiles of §2 and a fixed-step RK4 integrator, plus the realism extensions (MODEL.md §11):
+//! rotors with mixer, limits and lag ([`actuator`]), sensor noise ([`sensor`], seeded through
+//! [`noise`]) and model mismatch ([`mismatch`]).
 //!
 //! The crate is pure: no I/O, no FFI, no IPC. Everything here is a deterministic function of its
 //! inputs, so every runtime that calls it (in-process, FMU, IPC) produces the same bits.
 
 #![warn(missing_docs)]
 
+pub mod actuator;
 pub mod disturbance;
 pub mod dynamics;
 pub mod integrator;
+pub mod mismatch;
 pub mod noise;
 pub mod params;
 pub mod plant;
+pub mod sensor;
 pub mod state;
 pub mod validate;
 
+pub use actuator::{ActuatorConfig, Actuators, Layout, Mixer};
 pub use disturbance::{Disturbance, DisturbanceProfile, DisturbanceTerm};
+pub use mismatch::Mismatch;
 pub use params::PlantParams;
 pub use plant::Plant;
+pub use sensor::{AttitudeNoise, SensorNoise};
 pub use state::{State, STATE_NAMES};

@@ -1,5 +1,7 @@
-//! The plant as a stateful object: state, disturbances and the integrator together.
+//! The plant as a stateful object: state, disturbances, the optional rotors
+//! ([`crate::actuator`]) and the integrator together.
 
+use crate::actuator::{ActuatorConfig, Actuators, Thrusts};
 use crate::disturbance::{Disturbance, DisturbanceProfile, DisturbanceSample};
 use crate::dynamics::{derivative, Input};
 use crate::integrator::rk4_substeps;
@@ -13,6 +15,9 @@ pub struct Plant {
     disturbance: DisturbanceProfile,
     state: State,
     substeps: u32,
+    /// The four rotors between command and body (None: the command acts directly, as in the
+    /// paper). Their lag states are the plant's states beyond the 12 of [`State`].
+    actuators: Option<Actuators>,
     /// Last disturbance evaluation, keyed by the exact time bits. RK4 evaluates the midpoint
     /// twice and the end point again at the next step's start; the cache only skips repeated
     /// work and can never change a result.
@@ -34,7 +39,35 @@ impl Plant {
             disturbance: profile,
             state: initial,
             substeps: substeps.max(1),
+            actuators: None,
             cache,
+        }
+    }
+
+    /// The same plant with the rotors of `config` (nothing changes if it is not enabled). The
+    /// rotors start at the hover thrust `m g / 4` each (clamped to the limits).
+    pub fn with_actuators(mut self, config: ActuatorConfig) -> Self {
+        self.actuators = config.enabled.then(|| {
+            let hover = self.params.m * self.params.g / 4.0;
+            Actuators::new(config, self.params.l, hover)
+        });
+        self
+    }
+
+    /// The rotors, if modelled.
+    pub fn actuators(&self) -> Option<&Actuators> {
+        self.actuators.as_ref()
+    }
+
+    /// The rotor lag states (thrusts, N), if rotors are modelled.
+    pub fn rotor_thrusts(&self) -> Option<Thrusts> {
+        self.actuators.as_ref().map(Actuators::thrusts)
+    }
+
+    /// Replace the rotor lag states (used to restore a saved state; ignored without rotors).
+    pub fn set_rotor_thrusts(&mut self, t: Thrusts) {
+        if let Some(a) = self.actuators.as_mut() {
+            a.set_thrusts(t);
         }
     }
 
@@ -66,9 +99,18 @@ impl Plant {
         [g[0] + d[3], g[1] + d[4], g[2] + d[5]]
     }
 
-    /// Integrate from `t` over `h` with the input `u` held.
+    /// Integrate from `t` over `h` with the command `u` held (through the rotors, if modelled:
+    /// the body then sees the mixed, limited and lagged thrusts).
     #[inline(always)]
     pub fn advance(&mut self, t: f64, h: f64, u: &Input) {
+        let applied;
+        let u = match self.actuators.as_mut() {
+            Some(a) => {
+                applied = a.apply(u, h);
+                &applied
+            }
+            None => u,
+        };
         let par = self.params;
         let profile = &self.disturbance;
         let cache = &mut self.cache;
