@@ -71,10 +71,10 @@ fn the_controller_sees_bounded_attitude_noise_and_the_log_keeps_the_true_state()
         let d: Vec<f64> = (0..12)
             .map(|i| meas.state.0[i] - truth.state.0[i])
             .collect();
-        for j in 3..6 {
-            assert!(d[j].abs() <= 0.03 * (1.0 + 1e-12), "k = {k}: {}", d[j]);
-            max_att = max_att.max(d[j].abs());
-            sum2 += d[j] * d[j];
+        for e in &d[3..6] {
+            assert!(e.abs() <= 0.03 * (1.0 + 1e-12), "k = {k}: {e}");
+            max_att = max_att.max(e.abs());
+            sum2 += e * e;
             n += 1.0;
         }
         assert!(d[6..].iter().all(|&e| e == 0.0));
