@@ -9,4 +9,5 @@ pub mod ipc_cli;
 pub mod plots;
 pub mod scenario_source;
 pub mod study;
+pub mod sweep;
 pub mod table;

@@ -36,6 +36,10 @@ enum Command {
         #[command(flatten)]
         run: RunArgs,
     },
+    /// Monte-Carlo robustness study: random wind, mass and inertia mismatch and sensor noise
+    /// over the five controllers; prints success rates and error percentiles, writes
+    /// sweep.csv, summary.csv and plots.
+    Sweep(amsim::sweep::command::SweepCmd),
     /// Scenario files.
     #[command(subcommand)]
     Scenario(ScenarioCommand),
@@ -145,6 +149,7 @@ fn main() -> ExitCode {
     })) {
         Command::Compare(args) => run_study(&args, &ControllerKind::ALL),
         Command::Simulate { controller, run } => run_study(&run, &[controller.into()]),
+        Command::Sweep(cmd) => amsim::sweep::command::run(&cmd),
         Command::Run(cmd) => amsim::ipc_cli::run(&cmd),
         Command::Node(cmd) => amsim::ipc_cli::node(&cmd),
         Command::Bench(cmd) => amsim::bench_cli::run(&cmd),

@@ -180,7 +180,7 @@ const REF_STYLE: Style = Style {
 };
 
 /// Fixed colours of the paper's five controllers.
-fn color_for(label: &str, index: usize) -> RGBColor {
+pub(crate) fn color_for(label: &str, index: usize) -> RGBColor {
     const OTHERS: [RGBColor; 5] = [
         RGBColor(23, 190, 207),
         RGBColor(140, 86, 75),
@@ -772,7 +772,7 @@ const LEGEND_WIDTH: u32 = 230;
 const FONT: &str = "sans-serif";
 
 /// Register DejaVu Sans as plotters' sans-serif family (once per process).
-fn ensure_font() -> bool {
+pub(crate) fn ensure_font() -> bool {
     static REGISTERED: OnceLock<bool> = OnceLock::new();
     *REGISTERED.get_or_init(|| {
         let normal =
