@@ -2,6 +2,7 @@
 //! initialization and step hooks, and its dynamic state for `fmi2GetFMUstate` and
 //! serialization. Variable access goes through the [`VariableTable`].
 
+use crate::snapshot::Snapshot;
 use crate::variable::{ModelInfo, VariableTable};
 use serde::de::DeserializeOwned;
 use serde::Serialize;
@@ -49,4 +50,15 @@ pub trait Model: VariableTable + Send {
 
     /// Restore a dynamic state, after the layer has restored the parameter and input values.
     fn restore(&mut self, state: &Self::State) -> Result<(), String>;
+
+    /// GUIDs of earlier interface versions whose serialized states this model still reads
+    /// (through [`Model::upgrade`]).
+    const LEGACY_GUIDS: &'static [&'static str] = &[];
+
+    /// Convert the postcard payload of a state serialized under `LEGACY_GUIDS[which]` into a
+    /// snapshot of the current interface.
+    fn upgrade(which: usize, payload: &[u8]) -> Result<Snapshot<Self::State>, String> {
+        let _ = payload;
+        Err(format!("no upgrade from earlier interface version {which}"))
+    }
 }

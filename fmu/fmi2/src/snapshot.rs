@@ -8,6 +8,11 @@
 //!
 //! A blob of another FMU (GUID hash), another format version, a wrong length, a bad checksum or
 //! a payload that does not decode is rejected with an [`EnvelopeError`], never misread.
+//!
+//! The envelope layout is format version 1. When a model's interface or state layout changes,
+//! its GUID changes; states saved under an earlier GUID are read through the model's
+//! [`crate::Model::LEGACY_GUIDS`] and [`crate::Model::upgrade`] (see [`open`]), so committed
+//! blobs keep loading.
 
 use crate::hash::fnv1a64;
 use crate::lifecycle::Lifecycle;
@@ -118,6 +123,27 @@ fn le<const N: usize>(b: &[u8], at: usize) -> [u8; N] {
 
 /// Decode a blob serialized by [`encode`] for the FMU with `guid`.
 pub fn decode<S: DeserializeOwned>(bytes: &[u8], guid: &str) -> Result<Snapshot<S>, EnvelopeError> {
+    let (_, payload) = open(bytes, &[guid])?;
+    decode_payload(payload)
+}
+
+/// Decode a postcard payload (from [`open`]) as a snapshot with model state `S`.
+pub fn decode_payload<S: DeserializeOwned>(payload: &[u8]) -> Result<Snapshot<S>, EnvelopeError> {
+    let (snapshot, rest): (Snapshot<S>, &[u8]) =
+        postcard::take_from_bytes(payload).map_err(|e| EnvelopeError::Payload(e.to_string()))?;
+    if !rest.is_empty() {
+        return Err(EnvelopeError::Payload(format!(
+            "{} trailing bytes after the state",
+            rest.len()
+        )));
+    }
+    Ok(snapshot)
+}
+
+/// Check the envelope of `bytes` against any of `guids` (the current GUID first, then
+/// accepted earlier ones): returns the index of the GUID it was saved under and the payload.
+/// A GUID mismatch is reported against `guids[0]`.
+pub fn open<'a>(bytes: &'a [u8], guids: &[&str]) -> Result<(usize, &'a [u8]), EnvelopeError> {
     if bytes.len() < HEADER + TRAILER {
         return Err(EnvelopeError::TooShort(bytes.len()));
     }
@@ -129,10 +155,13 @@ pub fn decode<S: DeserializeOwned>(bytes: &[u8], guid: &str) -> Result<Snapshot<
         return Err(EnvelopeError::Version { found: version });
     }
     let found = u64::from_le_bytes(le(bytes, 10));
-    let expected = fnv1a64(guid.as_bytes());
-    if found != expected {
-        return Err(EnvelopeError::ForeignGuid { found, expected });
-    }
+    let which = guids
+        .iter()
+        .position(|g| fnv1a64(g.as_bytes()) == found)
+        .ok_or_else(|| EnvelopeError::ForeignGuid {
+            found,
+            expected: guids.first().map_or(0, |g| fnv1a64(g.as_bytes())),
+        })?;
     let declared = u32::from_le_bytes(le(bytes, 18)) as usize;
     let actual = bytes.len() - HEADER - TRAILER;
     if declared != actual {
@@ -147,15 +176,7 @@ pub fn decode<S: DeserializeOwned>(bytes: &[u8], guid: &str) -> Result<Snapshot<
             computed,
         });
     }
-    let (snapshot, rest): (Snapshot<S>, &[u8]) = postcard::take_from_bytes(&bytes[HEADER..body])
-        .map_err(|e| EnvelopeError::Payload(e.to_string()))?;
-    if !rest.is_empty() {
-        return Err(EnvelopeError::Payload(format!(
-            "{} trailing bytes after the state",
-            rest.len()
-        )));
-    }
-    Ok(snapshot)
+    Ok((which, &bytes[HEADER..body]))
 }
 
 #[cfg(test)]
@@ -224,6 +245,21 @@ mod tests {
         assert!(matches!(
             decode::<S>(&other, "g1"),
             Err(EnvelopeError::Payload(_))
+        ));
+    }
+
+    #[test]
+    fn a_blob_of_an_accepted_earlier_guid_opens_with_its_index() {
+        let b = encode(&sample(), "old").unwrap();
+        let (which, payload) = open(&b, &["new", "old"]).unwrap();
+        assert_eq!(which, 1);
+        assert_eq!(
+            decode_payload::<(u64, [f64; 2])>(payload).unwrap(),
+            sample()
+        );
+        assert!(matches!(
+            open(&b, &["new"]),
+            Err(EnvelopeError::ForeignGuid { .. })
         ));
     }
 

@@ -10,19 +10,21 @@ use amsim_fmi2::variable::{Causality, VarType, Variability};
 use amsim_fmi2::{Model, VariableTable};
 use amsim_fmu_models::{params, ControllerFmu, PlantFmu};
 
-/// Bump together with the GUIDs when an FMU-state layout changes.
-const STATE_LAYOUT: u32 = 1;
+/// Bump together with the GUID when an FMU's state layout changes (the plant's went to 2 with
+/// the rotor lag states).
+const CONTROLLER_STATE_LAYOUT: u32 = 1;
+const PLANT_STATE_LAYOUT: u32 = 2;
 
 #[test]
 fn guids_end_in_the_interface_fingerprint() {
     for (guid, fp) in [
         (
             ControllerFmu::INFO.guid,
-            interface_fingerprint::<ControllerFmu>(STATE_LAYOUT),
+            interface_fingerprint::<ControllerFmu>(CONTROLLER_STATE_LAYOUT),
         ),
         (
             PlantFmu::INFO.guid,
-            interface_fingerprint::<PlantFmu>(STATE_LAYOUT),
+            interface_fingerprint::<PlantFmu>(PLANT_STATE_LAYOUT),
         ),
     ] {
         let want = format!("-i{fp:016x}");
@@ -61,7 +63,8 @@ fn parameter_start_values_are_the_paper_scenario() {
 
 #[test]
 fn every_scenario_key_of_the_controller_is_a_parameter() {
-    // Keys the controller does not use: duration, substeps, initial state, disturbance, metrics.
+    // Keys the controller does not use: duration, substeps, initial state, disturbance, metrics,
+    // and the plant-side realism sections (sensors, actuators, mismatch).
     let toml: toml::Table = toml::from_str(&Scenario::paper().to_toml()).unwrap();
     let mut keys = Vec::new();
     fn walk(prefix: &str, t: &toml::Table, out: &mut Vec<String>) {
@@ -81,10 +84,27 @@ fn every_scenario_key_of_the_controller_is_a_parameter() {
     let names: Vec<&str> = ControllerFmu::variables().iter().map(|v| v.name).collect();
     for k in keys {
         let unused = ["simulation.duration", "simulation.substeps"].contains(&k.as_str())
-            || ["initial.", "disturbance", "metrics."]
-                .iter()
-                .any(|p| k.starts_with(p));
+            || [
+                "initial.",
+                "disturbance",
+                "metrics.",
+                "sensors.",
+                "actuators.",
+                "mismatch.",
+            ]
+            .iter()
+            .any(|p| k.starts_with(p));
         assert_eq!(names.contains(&k.as_str()), !unused, "scenario key {k}");
+        // Every realism key is a plant parameter (with its scenario name).
+        if ["sensors.", "actuators.", "mismatch."]
+            .iter()
+            .any(|p| k.starts_with(p))
+        {
+            assert!(
+                PlantFmu::variables().iter().any(|v| v.name == k),
+                "realism key {k} is no plant parameter"
+            );
+        }
     }
 }
 

@@ -176,8 +176,20 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
             } else {
                 std::slice::from_raw_parts(buffer as *const u8, size)
             };
-            let snapshot: Snapshot<M::State> = snapshot::decode(bytes, M::INFO.guid)
-                .map_err(|e| Failure::Rejected(e.to_string()))?;
+            let mut guids = vec![M::INFO.guid];
+            guids.extend_from_slice(M::LEGACY_GUIDS);
+            let (which, payload) =
+                snapshot::open(bytes, &guids).map_err(|e| Failure::Rejected(e.to_string()))?;
+            let snapshot: Snapshot<M::State> = match which {
+                0 => snapshot::decode_payload(payload)
+                    .map_err(|e| Failure::Rejected(e.to_string()))?,
+                i => M::upgrade(i - 1, payload).map_err(|e| {
+                    Failure::Rejected(format!(
+                        "serialized FMU state of the earlier interface {}: {e}",
+                        guids[i]
+                    ))
+                })?,
+            };
             if !(*state).is_null() {
                 if let Ok(b) = state_ref::<M>(*state) {
                     b.snapshot = snapshot;

@@ -5,6 +5,15 @@
 //! U1–U4 held, through `PlantStack::advance` (the in-process loop's own code). A state that
 //! becomes non-finite is not kept: the step returns `fmi2Error` and the outputs stay at the
 //! last finite state.
+//!
+//! The realism parameters (`sensors.*`, `actuators.*`, `mismatch.*`) configure the same
+//! [`PlantStack`] as a scenario file: the state outputs are then the noisy measurement
+//! (`PlantStack::measure`, a pure function of seed, channel and sample, so a restored state
+//! needs no generator state), and the four rotor lag states are part of the FMU state. States
+//! serialized by the first interface ([`GUID_V1`], no realism parameters) still load: they
+//! are upgraded with every realism parameter at its start value (off).
+
+mod legacy;
 
 pub mod variables;
 
@@ -20,7 +29,11 @@ use serde::{Deserialize, Serialize};
 
 /// The plant's GUID. Change it (and the fingerprint test) whenever the variables or the
 /// FMU-state layout change.
-pub const GUID: &str = "amsim-plant-fmi2-v1-ic29e29067ec718c2";
+pub const GUID: &str = "amsim-plant-fmi2-v2-i1995144027db8ed6";
+
+/// The GUID of the first interface (before the realism parameters), whose serialized states
+/// are still read.
+pub const GUID_V1: &str = "amsim-plant-fmi2-v1-ic29e29067ec718c2";
 
 #[derive(Debug, Clone)]
 struct Run {
@@ -46,6 +59,8 @@ pub struct PlantState {
     pub start_time: f64,
     /// `(k, state)` once initialization has started.
     pub run: Option<(u64, [f64; 12])>,
+    /// The rotor lag states (thrusts, N) when `actuators.enabled`.
+    pub rotors: Option<[f64; 4]>,
 }
 
 impl VariableTable for PlantFmu {
@@ -151,8 +166,10 @@ impl PlantFmu {
             .ok_or_else(|| "the plant is not initialized".to_string())
     }
 
-    pub(crate) fn state(&mut self) -> Result<[f64; 12], String> {
-        Ok(self.running()?.stack.plant.state().0)
+    /// The state the sensors report at the current sample (the true state without noise).
+    pub(crate) fn measured(&mut self) -> Result<[f64; 12], String> {
+        let run = self.running()?;
+        Ok(run.stack.measure(run.k).state.0)
     }
 
     pub(crate) fn truth(&mut self) -> Result<Truth, String> {
@@ -266,6 +283,22 @@ impl Model for PlantFmu {
         PlantState {
             start_time: self.start_time,
             run: self.run.as_ref().map(|r| (r.k, r.stack.plant.state().0)),
+            rotors: self
+                .run
+                .as_ref()
+                .and_then(|r| r.stack.plant.rotor_thrusts()),
+        }
+    }
+
+    const LEGACY_GUIDS: &'static [&'static str] = &[GUID_V1];
+
+    fn upgrade(
+        which: usize,
+        payload: &[u8],
+    ) -> Result<amsim_fmi2::snapshot::Snapshot<PlantState>, String> {
+        match which {
+            0 => legacy::upgrade_v1(payload),
+            _ => Err(format!("unknown earlier interface {which}")),
         }
     }
 
@@ -281,6 +314,9 @@ impl Model for PlantFmu {
                 let run = self.run.as_mut().ok_or("not built")?;
                 run.k = k;
                 run.stack.plant.set_state(State(x));
+                if let Some(t) = s.rotors {
+                    run.stack.plant.set_rotor_thrusts(t);
+                }
             }
         }
         Ok(())

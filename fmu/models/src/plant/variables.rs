@@ -1,6 +1,11 @@
 //! The plant FMU's variable table: value reference = position in [`VARIABLES`]. Inputs and
 //! outputs carry the CSV column names of MODEL.md §9; parameters carry the scenario-file keys
-//! (the `disturbance.*` ones describe the profile, see [`super::PlantFmu`]).
+//! (the `disturbance.*` ones describe the profile, see [`super::PlantFmu`]). The realism
+//! parameters (`sensors.*`, `actuators.*`, `mismatch.*`, MODEL.md "Realism extensions") come
+//! last, so the value references of the earlier interface are unchanged.
+//!
+//! The state outputs `x … r` are what the plant's sensors report at t_k: the true state with
+//! `[sensors]` off (the default), the noisy measurement otherwise — the controller's input.
 
 use super::PlantFmu;
 use amsim_fmi2::{param, Access, Causality, Dependencies, Variability, Variable};
@@ -52,7 +57,7 @@ macro_rules! out {
 macro_rules! state_out {
     ($i:expr, $name:literal, $unit:literal, $descr:literal) => {
         out!($name, $unit, Dependencies::None, $descr, |m| m
-            .state()
+            .measured()
             .map(|s| s[$i]))
     };
 }
@@ -189,7 +194,28 @@ pub static VARIABLES: &[V] = &[
         "External yaw disturbance alone",
         |m| m.external_attitude(2)
     ),
+    param!(Integer "sensors.seed", 0, "Seed of the sensor noise (0 .. 2^31-1): same seed, same noise"),
+    param!(String "sensors.attitude", "none", &["none", "uniform", "gaussian"],
+        "Attitude noise on phi, theta, psi: none, uniform (+-sensors.attitude_bound) or gaussian (sensors.attitude_sigma)"),
+    param!(Real "sensors.attitude_bound", Some("rad"), 0.03, "Bound of the uniform attitude noise (the paper's IMU: 0.03 rad)"),
+    param!(Real "sensors.attitude_sigma", Some("rad"), 0.01, "Standard deviation of the Gaussian attitude noise"),
+    param!(Real "sensors.position_sigma", Some("m"), 0.0, "Standard deviation of the position noise on x, y, z"),
+    param!(Real "sensors.velocity_sigma", Some("m/s"), 0.0, "Standard deviation of the velocity noise"),
+    param!(Real "sensors.rate_sigma", Some("rad/s"), 0.0, "Standard deviation of the Euler-rate noise"),
+    param!(Boolean "actuators.enabled", false, "Model four rotors (mixer, thrust limits, motor lag) between U1-U4 and the body"),
+    param!(String "actuators.layout", "plus", &["plus", "x"], "Rotor layout: plus or x"),
+    param!(Real "actuators.thrust_min", Some("N"), 0.0, "Lower thrust limit per rotor"),
+    param!(Real "actuators.thrust_max", Some("N"), 15.0, "Upper thrust limit per rotor"),
+    param!(Real "actuators.tau", Some("s"), 0.02, "Motor time constant of the first-order lag (0: none)"),
+    param!(Real "actuators.drag_torque", Some("m"), 0.016, "Rotor drag torque per newton of thrust kQ/kT"),
+    param!(Real "mismatch.mass", None, 1.0, "True mass / plant.m"),
+    param!(Real "mismatch.inertia", None, 1.0, "True inertias / plant.ix, iy, iz"),
+    param!(Real "mismatch.disturbance", None, 1.0, "Factor on every disturbance term"),
 ];
+
+/// Number of variables of the first interface (GUID [`super::GUID_V1`]): the realism
+/// parameters follow them.
+pub const V1_VARIABLES: usize = 60;
 
 /// Whether a parameter is a scenario key (the disturbance ones are assembled separately).
 pub fn is_scenario_key(name: &str) -> bool {

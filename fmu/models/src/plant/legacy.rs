@@ -1,0 +1,78 @@
+//! Reading FMU states serialized by the plant's first interface ([`super::GUID_V1`]): its
+//! model state had no rotor states and its settable variables were the first ones of today's
+//! table, so an old state is today's with every realism parameter at its start value.
+
+use super::variables::{V1_VARIABLES, VARIABLES};
+use super::PlantState;
+use amsim_fmi2::snapshot::{decode_payload, Snapshot, Value};
+use amsim_fmi2::variable::Access;
+use serde::Deserialize;
+
+/// The first interface's model state.
+#[derive(Debug, Clone, Deserialize)]
+struct PlantStateV1 {
+    start_time: f64,
+    run: Option<(u64, [f64; 12])>,
+}
+
+/// The start value of a settable variable (None for outputs).
+fn settable_start<M>(access: &Access<M>) -> Option<Value> {
+    match access {
+        Access::Real {
+            set: Some(_),
+            start,
+            ..
+        } => Some(Value::Real(*start)),
+        Access::Integer {
+            set: Some(_),
+            start,
+            ..
+        } => Some(Value::Integer(*start)),
+        Access::Boolean {
+            set: Some(_),
+            start,
+            ..
+        } => Some(Value::Boolean(*start)),
+        Access::String {
+            set: Some(_),
+            start,
+            ..
+        } => Some(Value::String(start.to_string())),
+        _ => None,
+    }
+}
+
+/// Upgrade a first-interface payload.
+pub fn upgrade_v1(payload: &[u8]) -> Result<Snapshot<PlantState>, String> {
+    let old: Snapshot<PlantStateV1> = decode_payload(payload).map_err(|e| e.to_string())?;
+    let mut values = old.values;
+    values.extend(
+        VARIABLES[V1_VARIABLES..]
+            .iter()
+            .filter_map(|v| settable_start(&v.access)),
+    );
+    Ok(Snapshot {
+        lifecycle: old.lifecycle,
+        values,
+        last_successful_time: old.last_successful_time,
+        model: PlantState {
+            start_time: old.model.start_time,
+            run: old.model.run,
+            rotors: None,
+        },
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_first_interface_ends_where_the_realism_parameters_begin() {
+        assert_eq!(VARIABLES[V1_VARIABLES - 1].name, "D_psi");
+        assert_eq!(VARIABLES[V1_VARIABLES].name, "sensors.seed");
+        assert!(VARIABLES[V1_VARIABLES..]
+            .iter()
+            .all(|v| settable_start(&v.access).is_some()));
+    }
+}
