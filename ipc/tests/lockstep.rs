@@ -69,3 +69,34 @@ fn two_runs_at_the_same_time_do_not_interfere() {
     }
     std::fs::remove_dir_all(out).unwrap();
 }
+
+#[test]
+fn lockstep_with_noise_rotors_and_mismatch_equals_the_in_process_loop() {
+    let out = temp_dir("lockstep-realism");
+    let mut sc = scenario(3.0);
+    sc.sensors.seed = 99;
+    sc.sensors.attitude = amsim_plant::AttitudeNoise::Uniform;
+    sc.sensors.position_sigma = 0.002;
+    sc.actuators.enabled = true;
+    sc.actuators.thrust_max = 12.0;
+    sc.mismatch.mass = 1.05;
+    sc.mismatch.disturbance = 0.9;
+    let want = reference(&sc, ControllerKind::Cngftsm);
+    let paper = reference(&scenario(3.0), ControllerKind::Cngftsm);
+    assert_ne!(want[1000].U1.to_bits(), paper[1000].U1.to_bits());
+    let outcome = amsim_ipc::run(&options(
+        Mode::Lockstep,
+        ControllerKind::Cngftsm,
+        sc.clone(),
+        &out,
+    ))
+    .unwrap();
+    assert!(
+        outcome.report.failure.is_none(),
+        "{:?}",
+        outcome.report.failure
+    );
+    assert_eq!(outcome.rows.len(), want.len());
+    assert_bit_identical_prefix(&outcome.rows, &want, "cngftsm with realism options");
+    std::fs::remove_dir_all(out).unwrap();
+}
