@@ -67,15 +67,22 @@ fn golden(name: &str) -> Vec<u8> {
 /// The committed blobs were saved at t = 1 s of the CNGFTSM paper run (after the exchange of
 /// sample 1000), with the row of that sample beside them (`expected-t1s.csv`). Loading them must
 /// give back exactly those values (the plant's state and truth, the controller's published
-/// output), and the loop must go on from there.
+/// output), and the loop must go on from there. `amsim_plant-t1s.bin` is the plant's first
+/// interface (GUID v1, read through the upgrade path), `amsim_plant-v2-t1s.bin` the current.
 #[test]
 fn committed_golden_blobs_still_load_with_their_values() {
+    for plant_blob in ["amsim_plant", "amsim_plant-v2"] {
+        golden_loads(plant_blob);
+    }
+}
+
+fn golden_loads(plant_blob: &str) {
     let plant = Fmu::load("amsim_plant");
     let ctl = Fmu::load("amsim_controller");
     let mut lp = Loop::new(&plant, &ctl, "gftsm");
     let ps = lp
         .plant
-        .deserialize_fmu_state(&golden("amsim_plant"))
+        .deserialize_fmu_state(&golden(plant_blob))
         .expect("plant golden blob");
     let cs = lp
         .ctl
@@ -99,7 +106,7 @@ fn committed_golden_blobs_still_load_with_their_values() {
         assert_eq!(
             got.to_bits(),
             want.to_bits(),
-            "{name}: loaded {got:?}, saved {want:?}"
+            "{plant_blob}: {name}: loaded {got:?}, saved {want:?}"
         );
     }
     lp.step();
@@ -109,8 +116,9 @@ fn committed_golden_blobs_still_load_with_their_values() {
         .all(|r| r.values().iter().all(|v| v.is_finite())));
 }
 
-/// Writes the golden blobs and their row (run with `AMSIM_WRITE_GOLDEN=1` after a deliberate
-/// format or interface change, together with a GUID change).
+/// Writes the current golden blobs and their row (run with `AMSIM_WRITE_GOLDEN=1` after a
+/// deliberate format or interface change, together with a GUID change; keep the earlier
+/// interface's blob and teach the FMU to upgrade it). The plant's v1 blob is never rewritten.
 #[test]
 fn write_golden_blobs_when_asked() {
     if std::env::var_os("AMSIM_WRITE_GOLDEN").is_none() {
@@ -126,7 +134,7 @@ fn write_golden_blobs_when_asked() {
     let cs = lp.ctl.get_fmu_state().unwrap();
     let pb = lp.plant.serialize_fmu_state(&ps).unwrap();
     let cb = lp.ctl.serialize_fmu_state(&cs).unwrap();
-    std::fs::write(dir.join("amsim_plant-t1s.bin"), pb).unwrap();
+    std::fs::write(dir.join("amsim_plant-v2-t1s.bin"), pb).unwrap();
     std::fs::write(dir.join("amsim_controller-t1s.bin"), cb).unwrap();
     let values: Vec<String> = row.values().iter().map(|v| format!("{v:?}")).collect();
     let csv = format!(
