@@ -121,6 +121,31 @@ fn a_tiny_sweep_writes_well_formed_plausible_outputs_and_reproduces() {
         .filter(|r| r["controller"] == "cngftsm")
         .any(|r| num(r, "position_error") < 0.02));
 
+    // A row is reproduced in-process from its printed values.
+    let r = &rows[0];
+    let over: Vec<String> = [
+        ("mismatch.disturbance", "disturbance_factor"),
+        ("mismatch.mass", "mass_factor"),
+        ("mismatch.inertia", "inertia_factor"),
+        ("sensors.seed", "noise_seed"),
+        ("sensors.attitude_bound", "attitude_noise_bound"),
+        ("sensors.position_sigma", "position_noise_sigma"),
+    ]
+    .iter()
+    .map(|(k, c)| format!("{k}={}", r[*c]))
+    .chain([
+        "sensors.attitude=uniform".to_string(),
+        "simulation.duration=22".to_string(),
+    ])
+    .collect();
+    let sc =
+        amsim_controller::Scenario::parse(amsim_controller::scenario::PAPER_TOML, "paper", &over)
+            .unwrap();
+    let stats = amsim::sweep::run_one(&sc, amsim_controller::ControllerKind::Cngftsm);
+    assert_eq!(format!("{}", stats.force_error), r["force_error"]);
+    assert_eq!(format!("{}", stats.position_error), r["position_error"]);
+    assert_eq!(stats.success().to_string(), r["success"]);
+
     let summary = table(&std::fs::read_to_string(a.join("summary.csv")).unwrap());
     assert_eq!(summary.len(), 2);
     for s in &summary {

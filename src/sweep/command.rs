@@ -15,6 +15,8 @@ pub struct SweepCmd {
     #[arg(long, short)]
     pub scenario: Option<String>,
     /// Override one key of the base scenario (repeatable), e.g. --set actuators.enabled=true.
+    /// The sweep itself sets sensors.seed/attitude/attitude_bound/position_sigma and the
+    /// mismatch factors of every trial.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub overrides: Vec<String>,
     /// Trials (each flown by every controller).

@@ -10,6 +10,12 @@
 //!
 //! Trials × controllers run on `std` threads over the available cores, each run streaming its
 //! rows into a [`stats::Accumulator`] (no log is kept). See [`stats`] for the success verdict.
+//!
+//! The sweep sets `sensors.seed`, `sensors.attitude`, `sensors.attitude_bound`,
+//! `sensors.position_sigma` and the three `mismatch` factors of every trial; every other key of
+//! the base scenario (including `--set actuators.*` or `sensors.velocity_sigma`) is kept. A
+//! row of `sweep.csv` is reproduced exactly by `amsim simulate` with those keys set to the
+//! row's values.
 
 pub mod command;
 pub mod plots;
@@ -128,7 +134,7 @@ pub struct Trial {
     pub mass: f64,
     /// Inertia factor.
     pub inertia: f64,
-    /// Seed of the trial's sensor noise.
+    /// Seed of the trial's sensor noise (below 2³¹).
     pub noise_seed: u64,
 }
 
@@ -145,7 +151,9 @@ impl SweepConfig {
             disturbance: self.disturbance.at(u(DRAW_STREAMS[0])),
             mass: self.mass.at(u(DRAW_STREAMS[1])),
             inertia: self.inertia.at(u(DRAW_STREAMS[2])),
-            noise_seed: noise::bits(self.seed, DRAW_STREAMS[3], i as u64),
+            // 31 bits: a valid scenario seed everywhere (TOML integers, the plant FMU's
+            // Integer parameter), so a trial is reproduced with `--set sensors.seed=…`.
+            noise_seed: noise::bits(self.seed, DRAW_STREAMS[3], i as u64) >> 33,
         }
     }
 
@@ -277,5 +285,9 @@ mod tests {
         assert_eq!(sc.mismatch.mass, t.mass);
         assert_eq!(sc.sensors.attitude, AttitudeNoise::Uniform);
         assert_eq!(sc.sensors.seed, t.noise_seed);
+        assert!((0..200).all(|i| cfg.trial(i).noise_seed < 1 << 31));
+        // The trial scenario serializes (and parses back to itself).
+        let back = Scenario::parse(&sc.to_toml(), "trial", &[]).unwrap();
+        assert_eq!(back, sc);
     }
 }
