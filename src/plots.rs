@@ -752,11 +752,31 @@ fn padded((a, b): (f64, f64)) -> (f64, f64) {
     (a - 0.05 * w, b + 0.05 * w)
 }
 
-/// A usable axis range (finite, increasing).
+/// Largest axis magnitude drawn. A diverging run reaches 1e300 before it becomes non-finite;
+/// plotters' tick computation does not terminate on such ranges, so axes stop here (the lines
+/// are clipped to the axes).
+const AXIS_LIMIT: f64 = 1e12;
+
+/// A usable axis range (finite, increasing, within ±[`AXIS_LIMIT`]).
 fn sane(r: Option<(f64, f64)>) -> (f64, f64) {
+    let limit = |(a, b): (f64, f64)| {
+        (
+            a.clamp(-AXIS_LIMIT, AXIS_LIMIT),
+            b.clamp(-AXIS_LIMIT, AXIS_LIMIT),
+        )
+    };
     match r {
-        Some((a, b)) if a.is_finite() && b.is_finite() && b > a => (a, b),
-        Some((a, b)) if a.is_finite() && b.is_finite() => padded((a.min(b), a.max(b))),
+        Some((a, b)) if a.is_finite() && b.is_finite() && b > a => {
+            let (a, b) = limit((a, b));
+            if b > a {
+                (a, b)
+            } else {
+                padded((a, b))
+            }
+        }
+        Some((a, b)) if a.is_finite() && b.is_finite() => {
+            limit(padded(limit((a.min(b), a.max(b)))))
+        }
         _ => (0.0, 1.0),
     }
 }
@@ -920,6 +940,15 @@ mod tests {
             .into_iter()
             .map(|k| (k, simulate(&sc, k).rows))
             .collect()
+    }
+
+    #[test]
+    fn axis_ranges_stay_finite_and_bounded_for_runaway_values() {
+        assert_eq!(sane(Some((-1e300, 1e300))), (-AXIS_LIMIT, AXIS_LIMIT));
+        let (a, b) = sane(Some((1e300, 1e300)));
+        assert!(a < b && b <= AXIS_LIMIT && a.is_finite());
+        assert_eq!(sane(Some((0.0, 2.0))), (0.0, 2.0));
+        assert_eq!(sane(None), (0.0, 1.0));
     }
 
     fn temp_dir(name: &str) -> PathBuf {

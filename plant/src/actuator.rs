@@ -16,8 +16,13 @@
 //!   3 back-left, 4 back-right, each `l/√2` from both axes. `U2 = (−T1 + T2 + T3 − T4)/√2`,
 //!   `U3 = (−T1 − T2 + T3 + T4)/√2`, `U1`, `U4` as for `plus` (with 1 and 3 clockwise).
 //!
-//! Each sample period the command is mixed into four rotor thrusts, each is clamped to
-//! `[thrust_min, thrust_max]`, and each rotor follows the clamped command through a first-order
+//! Each sample period the command is mixed into four rotor thrusts. If one leaves
+//! `[thrust_min, thrust_max]`, [`Desaturation::YawFirst`] (the default, as common flight stacks
+//! do) first gives up yaw: U4 is scaled by the largest factor in [0, 1] that brings every rotor
+//! within its limits while U1–U3 are kept (yaw needs large thrust differences: with c = 0.016 m
+//! and l = 0.25 m, a yaw torque of 0.15 N·m — the paper's 0.5 rad/s² yaw disturbance — takes
+//! 9.6 N of thrust difference). Whatever still exceeds a limit is clamped per rotor
+//! ([`Desaturation::Clip`] only clamps). Each rotor follows the clamped command through a first-order
 //! lag `τ dT/dt = T_cmd − T`, discretised exactly for a command held over the period (zero-order
 //! hold): `T(t_k + h) = T_cmd + (T(t_k) − T_cmd) e^{−h/τ}`. The body sees, over the period, the
 //! constant thrust that delivers the same impulse as the exact exponential, the interval mean
@@ -36,6 +41,17 @@ pub enum Layout {
     Plus,
     /// Rotors on the diagonals (front-right, front-left, back-left, back-right).
     X,
+}
+
+/// What to do when the mixed command exceeds a rotor's limits.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Desaturation {
+    /// Reduce U4 as far as needed (keeping U1–U3), then clamp.
+    #[default]
+    YawFirst,
+    /// Clamp each rotor.
+    Clip,
 }
 
 /// Actuator settings (scenario section `[actuators]`).
@@ -59,6 +75,8 @@ pub struct ActuatorConfig {
     /// Rotor drag-torque coefficient c = k_Q / k_T, m (reaction torque per newton of thrust).
     #[serde(deserialize_with = "validate::positive")]
     pub drag_torque: f64,
+    /// Saturation strategy.
+    pub desaturation: Desaturation,
 }
 
 impl Default for ActuatorConfig {
@@ -72,6 +90,7 @@ impl Default for ActuatorConfig {
             thrust_max: 15.0,
             tau: 0.02,
             drag_torque: 0.016,
+            desaturation: Desaturation::YawFirst,
         }
     }
 }
@@ -182,11 +201,36 @@ impl Actuators {
         self.thrust = t;
     }
 
-    /// The rotor thrusts commanded by `u` after the limits.
+    /// The rotor thrusts commanded by `u` after desaturation and the limits.
     #[inline]
     pub fn clamped(&self, u: &[f64; 4]) -> Thrusts {
         let (lo, hi) = (self.config.thrust_min, self.config.thrust_max);
-        self.mixer.inverse(u).map(|t| t.clamp(lo, hi))
+        let t = self.mixer.inverse(u);
+        if t.iter().all(|x| (lo..=hi).contains(x)) {
+            return t;
+        }
+        let t = match self.config.desaturation {
+            Desaturation::Clip => t,
+            Desaturation::YawFirst => {
+                // T_i(a) = base_i + a·yaw_i is linear in the yaw fraction a: find the largest
+                // a ∈ [0, 1] that keeps every rotor within [lo, hi] (0 if none does).
+                let base = self.mixer.inverse(&[u[0], u[1], u[2], 0.0]);
+                let mut a: f64 = 1.0;
+                for (b, x) in base.iter().zip(&t) {
+                    let d = x - b;
+                    if b < &lo || b > &hi {
+                        a = 0.0;
+                    } else if *x > hi {
+                        a = a.min((hi - b) / d);
+                    } else if *x < lo {
+                        a = a.min((lo - b) / d);
+                    }
+                }
+                let a = a.clamp(0.0, 1.0);
+                self.mixer.inverse(&[u[0], u[1], u[2], a * u[3]])
+            }
+        };
+        t.map(|x| x.clamp(lo, hi))
     }
 
     /// Hold the command `u` over a period `h`: returns the `[U1 … U4]` the body sees over the
@@ -322,6 +366,47 @@ mod tests {
             assert!(a.thrusts().iter().all(|&x| (0.5..=8.0).contains(&x)));
             assert!(seen[0] <= 32.0 + 1e-12 && seen[0] >= 2.0 - 1e-12);
         }
+    }
+
+    #[test]
+    fn yaw_first_desaturation_keeps_thrust_and_tilt_torques_and_gives_up_yaw() {
+        let cfg = ActuatorConfig {
+            enabled: true,
+            thrust_min: 0.0,
+            thrust_max: 10.0,
+            tau: 0.0,
+            ..ActuatorConfig::default()
+        };
+        let a = Actuators::new(cfg, 0.25, 0.0);
+        // 20 N total, a little roll, a yaw request of 1.5 (S = 23.4 N of thrust difference:
+        // rotors 1 and 3 would need ≈ 11 N).
+        let u = [20.0, 1.0, -0.5, 1.5];
+        let t = a.clamped(&u);
+        assert!(t.iter().all(|x| (0.0..=10.0).contains(x)), "{t:?}");
+        let got = a.mixer().forward(&t);
+        for i in 0..3 {
+            assert!(
+                (got[i] - u[i]).abs() < 1e-12,
+                "U{}: {} vs {}",
+                i + 1,
+                got[i],
+                u[i]
+            );
+        }
+        assert!(got[3] > 0.0 && got[3] < u[3], "{}", got[3]);
+        // The yaw kept is the most the limits allow: one rotor sits on a limit.
+        assert!(t.iter().any(|&x| x == 0.0 || x == 10.0), "{t:?}");
+        // Clip instead distorts the other channels.
+        let clip = Actuators::new(
+            ActuatorConfig {
+                desaturation: Desaturation::Clip,
+                ..cfg
+            },
+            0.25,
+            0.0,
+        );
+        let c = clip.mixer().forward(&clip.clamped(&u));
+        assert!((0..3).any(|i| (c[i] - u[i]).abs() > 1e-3), "{c:?}");
     }
 
     #[test]

@@ -20,7 +20,7 @@ pub mod sensor;
 pub mod state;
 pub mod validate;
 
-pub use actuator::{ActuatorConfig, Actuators, Layout, Mixer};
+pub use actuator::{ActuatorConfig, Actuators, Desaturation, Layout, Mixer};
 pub use disturbance::{Disturbance, DisturbanceProfile, DisturbanceTerm};
 pub use mismatch::Mismatch;
 pub use params::PlantParams;

@@ -29,7 +29,7 @@ use serde::{Deserialize, Serialize};
 
 /// The plant's GUID. Change it (and the fingerprint test) whenever the variables or the
 /// FMU-state layout change.
-pub const GUID: &str = "amsim-plant-fmi2-v2-i1995144027db8ed6";
+pub const GUID: &str = "amsim-plant-fmi2-v2-i474051e71da4d891";
 
 /// The GUID of the first interface (before the realism parameters), whose serialized states
 /// are still read.

@@ -208,6 +208,8 @@ pub static VARIABLES: &[V] = &[
     param!(Real "actuators.thrust_max", Some("N"), 15.0, "Upper thrust limit per rotor"),
     param!(Real "actuators.tau", Some("s"), 0.02, "Motor time constant of the first-order lag (0: none)"),
     param!(Real "actuators.drag_torque", Some("m"), 0.016, "Rotor drag torque per newton of thrust kQ/kT"),
+    param!(String "actuators.desaturation", "yaw-first", &["yaw-first", "clip"],
+        "When a rotor saturates: yaw-first (reduce U4, keep U1-U3, then clamp) or clip (clamp each rotor)"),
     param!(Real "mismatch.mass", None, 1.0, "True mass / plant.m"),
     param!(Real "mismatch.inertia", None, 1.0, "True inertias / plant.ix, iy, iz"),
     param!(Real "mismatch.disturbance", None, 1.0, "Factor on every disturbance term"),
