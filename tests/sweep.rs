@@ -200,6 +200,7 @@ fn bad_sweep_arguments_are_rejected() {
         &["sweep", "--mass", "1.2:0.8"],
         &["sweep", "--controllers", "pid"],
         &["sweep", "--set", "mismatch.mass=0"],
+        &["sweep", "--set", "simulation.duration=15"],
     ] {
         let out = amsim(&dir, args);
         assert!(!out.status.success(), "{args:?} accepted");

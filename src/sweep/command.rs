@@ -105,6 +105,16 @@ pub fn run(cmd: &SweepCmd) -> Result<ExitCode> {
     let cfg = cmd.config()?;
     let kinds = cmd.kinds()?;
     let base = scenario_source::load(cmd.scenario.as_deref(), &cmd.overrides)?;
+    let (duration, late) = (
+        base.scenario.simulation.duration,
+        base.scenario.metrics.stable_late_start,
+    );
+    if duration <= late {
+        bail!(
+            "the sweep judges the late stable window from metrics.stable_late_start = {late} s, \
+             but simulation.duration is {duration} s"
+        );
+    }
     std::fs::create_dir_all(&cmd.out)
         .with_context(|| format!("cannot create output directory {}", cmd.out.display()))?;
     let jobs = (cfg.trials * kinds.len()) as u64;
