@@ -10,19 +10,22 @@ use amsim_fmi2::variable::{Causality, VarType, Variability};
 use amsim_fmi2::{Model, VariableTable};
 use amsim_fmu_models::{params, ControllerFmu, PlantFmu};
 
-/// Bump together with the GUIDs when an FMU-state layout changes.
-const STATE_LAYOUT: u32 = 2;
+/// Bump together with the GUID when an FMU's state layout changes (both went to 2 with the
+/// second interface: the controller's with the force-feedback integrator, the plant's with the
+/// rotor lag states and the held force-sensor reading).
+const CONTROLLER_STATE_LAYOUT: u32 = 2;
+const PLANT_STATE_LAYOUT: u32 = 2;
 
 #[test]
 fn guids_end_in_the_interface_fingerprint() {
     for (guid, fp) in [
         (
             ControllerFmu::INFO.guid,
-            interface_fingerprint::<ControllerFmu>(STATE_LAYOUT),
+            interface_fingerprint::<ControllerFmu>(CONTROLLER_STATE_LAYOUT),
         ),
         (
             PlantFmu::INFO.guid,
-            interface_fingerprint::<PlantFmu>(STATE_LAYOUT),
+            interface_fingerprint::<PlantFmu>(PLANT_STATE_LAYOUT),
         ),
     ] {
         let want = format!("-i{fp:016x}");
@@ -62,7 +65,7 @@ fn parameter_start_values_are_the_paper_scenario() {
 #[test]
 fn every_scenario_key_of_the_controller_is_a_parameter() {
     // Keys the controller does not use: duration, substeps, initial state, disturbance, contact
-    // surface, metrics.
+    // surface, metrics, and the plant-side realism sections (sensors, actuators, mismatch).
     let toml: toml::Table = toml::from_str(&Scenario::paper().to_toml()).unwrap();
     let mut keys = Vec::new();
     fn walk(prefix: &str, t: &toml::Table, out: &mut Vec<String>) {
@@ -82,10 +85,28 @@ fn every_scenario_key_of_the_controller_is_a_parameter() {
     let names: Vec<&str> = ControllerFmu::variables().iter().map(|v| v.name).collect();
     for k in keys {
         let unused = ["simulation.duration", "simulation.substeps"].contains(&k.as_str())
-            || ["initial.", "disturbance", "contact.", "metrics."]
-                .iter()
-                .any(|p| k.starts_with(p));
+            || [
+                "initial.",
+                "disturbance",
+                "contact.",
+                "metrics.",
+                "sensors.",
+                "actuators.",
+                "mismatch.",
+            ]
+            .iter()
+            .any(|p| k.starts_with(p));
         assert_eq!(names.contains(&k.as_str()), !unused, "scenario key {k}");
+        // Every realism key is a plant parameter (with its scenario name).
+        if ["sensors.", "actuators.", "mismatch."]
+            .iter()
+            .any(|p| k.starts_with(p))
+        {
+            assert!(
+                PlantFmu::variables().iter().any(|v| v.name == k),
+                "realism key {k} is no plant parameter"
+            );
+        }
     }
 }
 

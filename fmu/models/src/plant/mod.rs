@@ -5,6 +5,15 @@
 //! U1–U4 held, through `PlantStack::advance` (the in-process loop's own code). A state that
 //! becomes non-finite is not kept: the step returns `fmi2Error` and the outputs stay at the
 //! last finite state.
+//!
+//! The realism parameters (`sensors.*`, `actuators.*`, `mismatch.*`) configure the same
+//! [`PlantStack`] as a scenario file: the state outputs are then the noisy measurement
+//! (`PlantStack::measure`, a pure function of seed, channel and sample, so a restored state
+//! needs no generator state), and the four rotor lag states are part of the FMU state. States
+//! serialized by the first interface ([`GUID_V1`], no realism parameters) still load: they
+//! are upgraded with every realism parameter at its start value (off).
+
+mod legacy;
 
 pub mod variables;
 
@@ -20,7 +29,11 @@ use serde::{Deserialize, Serialize};
 
 /// The plant's GUID. Change it (and the fingerprint test) whenever the variables or the
 /// FMU-state layout change.
-pub const GUID: &str = "amsim-plant-fmi2-v2-idf2d90f36666335a";
+pub const GUID: &str = "amsim-plant-fmi2-v2-i27166ff71124c36c";
+
+/// The GUID of the first interface (before the contact and realism parameters), whose serialized states
+/// are still read.
+pub const GUID_V1: &str = "amsim-plant-fmi2-v1-ic29e29067ec718c2";
 
 #[derive(Debug, Clone)]
 struct Run {
@@ -46,6 +59,8 @@ pub struct PlantState {
     pub start_time: f64,
     /// `(k, state, held force-sensor reading)` once initialization has started.
     pub run: Option<(u64, [f64; 12], f64)>,
+    /// The rotor lag states (thrusts, N) when `actuators.enabled`.
+    pub rotors: Option<[f64; 4]>,
 }
 
 impl VariableTable for PlantFmu {
@@ -165,8 +180,10 @@ impl PlantFmu {
             .ok_or_else(|| "the plant is not initialized".to_string())
     }
 
-    pub(crate) fn state(&mut self) -> Result<[f64; 12], String> {
-        Ok(self.running()?.stack.plant.state().0)
+    /// The state the sensors report at the current sample (the true state without noise).
+    pub(crate) fn measured(&mut self) -> Result<[f64; 12], String> {
+        let run = self.running()?;
+        Ok(run.stack.measure(run.k).state.0)
     }
 
     pub(crate) fn truth(&mut self) -> Result<Truth, String> {
@@ -286,6 +303,22 @@ impl Model for PlantFmu {
                 .run
                 .as_ref()
                 .map(|r| (r.k, r.stack.plant.state().0, r.stack.sensor_hold())),
+            rotors: self
+                .run
+                .as_ref()
+                .and_then(|r| r.stack.plant.rotor_thrusts()),
+        }
+    }
+
+    const LEGACY_GUIDS: &'static [&'static str] = &[GUID_V1];
+
+    fn upgrade(
+        which: usize,
+        payload: &[u8],
+    ) -> Result<amsim_fmi2::snapshot::Snapshot<PlantState>, String> {
+        match which {
+            0 => legacy::upgrade_v1(payload),
+            _ => Err(format!("unknown earlier interface {which}")),
         }
     }
 
@@ -302,6 +335,9 @@ impl Model for PlantFmu {
                 run.k = k;
                 run.stack.plant.set_state(State(x));
                 run.stack.set_sensor_hold(hold);
+                if let Some(t) = s.rotors {
+                    run.stack.plant.set_rotor_thrusts(t);
+                }
             }
         }
         Ok(())

@@ -1,6 +1,11 @@
 //! The plant FMU's variable table: value reference = position in [`VARIABLES`]. Inputs and
 //! outputs carry the CSV column names of MODEL.md §9; parameters carry the scenario-file keys
-//! (the `disturbance.*` ones describe the profile, see [`super::PlantFmu`]).
+//! (the `disturbance.*` ones describe the profile, see [`super::PlantFmu`]). The realism
+//! parameters (`sensors.*`, `actuators.*`, `mismatch.*`, MODEL.md §12) come
+//! last, so the value references of the earlier interface are unchanged.
+//!
+//! The state outputs `x … r` are what the plant's sensors report at t_k: the true state with
+//! `[sensors]` off (the default), the noisy measurement otherwise — the controller's input.
 
 use super::PlantFmu;
 use amsim_fmi2::{param, Access, Causality, Dependencies, Variability, Variable};
@@ -52,7 +57,7 @@ macro_rules! out {
 macro_rules! state_out {
     ($i:expr, $name:literal, $unit:literal, $descr:literal) => {
         out!($name, $unit, Dependencies::None, $descr, |m| m
-            .state()
+            .measured()
             .map(|s| s[$i]))
     };
 }
@@ -96,25 +101,6 @@ pub static VARIABLES: &[V] = &[
     param!(Real "disturbance.attitude.omega", Some("rad/s"), 0.5, "Paper profile, roll/pitch/yaw: angular frequency"),
     param!(Real "disturbance.attitude.t1", Some("s"), 10.0, "Paper profile, roll/pitch/yaw: end of the constant branch"),
     param!(Real "disturbance.attitude.t2", Some("s"), 20.0, "Paper profile, roll/pitch/yaw: end of the cosine branch"),
-    param!(Boolean "contact.enabled", false, "Contact surface (the board) present"),
-    param!(Real "contact.point.x", Some("m"), 0.0, "A point of the contact plane: x"),
-    param!(Real "contact.point.y", Some("m"), 0.0, "A point of the contact plane: y"),
-    param!(Real "contact.point.z", Some("m"), 0.0, "A point of the contact plane: z"),
-    param!(Real "contact.normal.x", None, -1.0, "Plane normal (wall towards vehicle, normalised; not zero): x"),
-    param!(Real "contact.normal.y", None, 0.0, "Plane normal: y"),
-    param!(Real "contact.normal.z", None, 0.0, "Plane normal: z"),
-    param!(Real "contact.arm_length", Some("m"), 0.2, "Effective arm length L beyond the body (tool tip = p + L b1)"),
-    param!(String "contact.model", "kelvin_voigt", &["kelvin_voigt", "hunt_crossley"],
-        "Normal-force law: kelvin_voigt max(0, k d + c d') or hunt_crossley max(0, k d^e (1 + lambda d'))"),
-    param!(Real "contact.stiffness", None, 2000.0, "Contact stiffness k (N/m, or N/m^e for hunt_crossley)"),
-    param!(Real "contact.damping", None, 60.0, "Contact damping c (N.s/m, or lambda in s/m for hunt_crossley)"),
-    param!(Real "contact.exponent", None, 1.5, "Hunt-Crossley exponent e"),
-    param!(Real "contact.friction", None, 0.3, "Coulomb friction coefficient mu"),
-    param!(Real "contact.friction_velocity", Some("m/s"), 0.01, "Friction regularisation speed v_s"),
-    param!(Boolean "contact.moment", true, "The contact force's moment about the centre of mass acts on the attitude"),
-    param!(Real "contact.sensor.rate", Some("1/s"), 200.0, "Force sensor sample rate, Sa/s (held between samples; 0: every period h)"),
-    param!(Real "contact.sensor.noise", Some("N"), 0.0, "Force sensor Gaussian noise sigma"),
-    param!(Integer "contact.sensor.seed", 0, "Force sensor noise seed"),
     input!(0, "U1", "N", "Total thrust U1, held over the step"),
     input!(1, "U2", "N.m", "Roll torque U2"),
     input!(2, "U3", "N.m", "Pitch torque U3"),
@@ -137,20 +123,6 @@ pub static VARIABLES: &[V] = &[
         Dependencies::None,
         "Contact force as the paper reports it, m g tan(theta)",
         |m| m.contact_force()
-    ),
-    out!(
-        "F_contact",
-        "N",
-        Dependencies::None,
-        "True normal contact force at the tool tip (0 without contact)",
-        |m| m.truth().map(|t| t.contact)
-    ),
-    out!(
-        "F_meas",
-        "N",
-        Dependencies::None,
-        "The board sensor's reading of the contact force (held between sensor samples, with noise)",
-        |m| m.truth().map(|t| t.measured)
     ),
     out!(
         "Fx_thrust",
@@ -222,7 +194,63 @@ pub static VARIABLES: &[V] = &[
         "External yaw disturbance alone",
         |m| m.external_attitude(2)
     ),
+    param!(Boolean "contact.enabled", false, "Contact surface (the board) present"),
+    param!(Real "contact.point.x", Some("m"), 0.0, "A point of the contact plane: x"),
+    param!(Real "contact.point.y", Some("m"), 0.0, "A point of the contact plane: y"),
+    param!(Real "contact.point.z", Some("m"), 0.0, "A point of the contact plane: z"),
+    param!(Real "contact.normal.x", None, -1.0, "Plane normal (wall towards vehicle, normalised; not zero): x"),
+    param!(Real "contact.normal.y", None, 0.0, "Plane normal: y"),
+    param!(Real "contact.normal.z", None, 0.0, "Plane normal: z"),
+    param!(Real "contact.arm_length", Some("m"), 0.2, "Effective arm length L beyond the body (tool tip = p + L b1)"),
+    param!(String "contact.model", "kelvin_voigt", &["kelvin_voigt", "hunt_crossley"],
+        "Normal-force law: kelvin_voigt max(0, k d + c d') or hunt_crossley max(0, k d^e (1 + lambda d'))"),
+    param!(Real "contact.stiffness", None, 2000.0, "Contact stiffness k (N/m, or N/m^e for hunt_crossley)"),
+    param!(Real "contact.damping", None, 60.0, "Contact damping c (N.s/m, or lambda in s/m for hunt_crossley)"),
+    param!(Real "contact.exponent", None, 1.5, "Hunt-Crossley exponent e"),
+    param!(Real "contact.friction", None, 0.3, "Coulomb friction coefficient mu"),
+    param!(Real "contact.friction_velocity", Some("m/s"), 0.01, "Friction regularisation speed v_s"),
+    param!(Boolean "contact.moment", true, "The contact force's moment about the centre of mass acts on the attitude"),
+    param!(Real "contact.sensor.rate", Some("1/s"), 200.0, "Force sensor sample rate, Sa/s (held between samples; 0: every period h)"),
+    param!(Real "contact.sensor.noise", Some("N"), 0.0, "Force sensor Gaussian noise sigma"),
+    param!(Integer "contact.sensor.seed", 0, "Force sensor noise seed"),
+    param!(Integer "sensors.seed", 0, "Seed of the sensor noise (0 .. 2^31-1): same seed, same noise"),
+    param!(String "sensors.attitude", "none", &["none", "uniform", "gaussian"],
+        "Attitude noise on phi, theta, psi: none, uniform (+-sensors.attitude_bound) or gaussian (sensors.attitude_sigma)"),
+    param!(Real "sensors.attitude_bound", Some("rad"), 0.03, "Bound of the uniform attitude noise (the paper's IMU: 0.03 rad)"),
+    param!(Real "sensors.attitude_sigma", Some("rad"), 0.01, "Standard deviation of the Gaussian attitude noise"),
+    param!(Real "sensors.position_sigma", Some("m"), 0.0, "Standard deviation of the position noise on x, y, z"),
+    param!(Real "sensors.velocity_sigma", Some("m/s"), 0.0, "Standard deviation of the velocity noise"),
+    param!(Real "sensors.rate_sigma", Some("rad/s"), 0.0, "Standard deviation of the Euler-rate noise"),
+    param!(Boolean "actuators.enabled", false, "Model four rotors (mixer, thrust limits, motor lag) between U1-U4 and the body"),
+    param!(String "actuators.layout", "plus", &["plus", "x"], "Rotor layout: plus or x"),
+    param!(Real "actuators.thrust_min", Some("N"), 0.0, "Lower thrust limit per rotor"),
+    param!(Real "actuators.thrust_max", Some("N"), 15.0, "Upper thrust limit per rotor"),
+    param!(Real "actuators.tau", Some("s"), 0.02, "Motor time constant of the first-order lag (0: none)"),
+    param!(Real "actuators.drag_torque", Some("m"), 0.016, "Rotor drag torque per newton of thrust kQ/kT"),
+    param!(String "actuators.desaturation", "yaw-first", &["yaw-first", "clip"],
+        "When a rotor saturates: yaw-first (reduce U4, keep U1-U3, then clamp) or clip (clamp each rotor)"),
+    param!(Real "mismatch.mass", None, 1.0, "True mass / plant.m"),
+    param!(Real "mismatch.inertia", None, 1.0, "True inertias / plant.ix, iy, iz"),
+    param!(Real "mismatch.disturbance", None, 1.0, "Factor on every disturbance term"),
+    out!(
+        "F_contact",
+        "N",
+        Dependencies::None,
+        "True normal contact force at the tool tip (0 without contact)",
+        |m| m.truth().map(|t| t.contact)
+    ),
+    out!(
+        "F_meas",
+        "N",
+        Dependencies::None,
+        "The board sensor's reading of the contact force (held between sensor samples, with noise)",
+        |m| m.truth().map(|t| t.measured)
+    ),
 ];
+
+/// Number of variables of the first interface (GUID [`super::GUID_V1`]): the contact and
+/// realism parameters and the contact-force outputs of the second follow them.
+pub const V1_VARIABLES: usize = 60;
 
 /// Whether a parameter is a scenario key (the disturbance ones and the plane's vector
 /// components are assembled separately).
