@@ -69,6 +69,53 @@ fn opts(mode: Mode, sc: &Scenario, placement: Placement, out: &std::path::Path) 
     }
 }
 
+/// What the machine alone does to a 1 kHz loop.
+struct Floor {
+    spin_gaps: u64,
+    spin_max_ms: f64,
+    periods: u64,
+    late_wakeups: u64,
+    sleep_max_ms: f64,
+}
+
+/// Spin for `secs` counting the gaps > 0.5 ms between consecutive clock reads (the CPU was
+/// taken away: by the host of this VM, or another task), then sleep on absolute 1 ms ticks
+/// for `secs` counting wake-ups > 500 µs late (the plant's deadline).
+fn machine_floor(secs: f64) -> Floor {
+    use amsim_ipc::clock::{now_ns, sleep_until, tighten_timer_slack};
+    tighten_timer_slack();
+    let span = (secs * 1e9) as u64;
+    let (start, mut prev) = (now_ns(), now_ns());
+    let (mut spin_gaps, mut spin_max) = (0, 0);
+    loop {
+        let now = now_ns();
+        let gap = now - prev;
+        spin_gaps += u64::from(gap > 500_000);
+        spin_max = spin_max.max(gap);
+        prev = now;
+        if now - start > span {
+            break;
+        }
+    }
+    let periods = (secs * 1000.0) as u64;
+    let t0 = now_ns() + 1_000_000;
+    let (mut late_wakeups, mut sleep_max) = (0, 0);
+    for k in 0..periods {
+        let release = t0 + k * 1_000_000;
+        sleep_until(release);
+        let late = now_ns().saturating_sub(release);
+        late_wakeups += u64::from(late > 500_000);
+        sleep_max = sleep_max.max(late);
+    }
+    Floor {
+        spin_gaps,
+        spin_max_ms: spin_max as f64 * 1e-6,
+        periods,
+        late_wakeups,
+        sleep_max_ms: sleep_max as f64 * 1e-6,
+    }
+}
+
 fn main() {
     let args: Vec<f64> = std::env::args()
         .skip(1)
@@ -123,6 +170,19 @@ fn main() {
     if rt_duration <= 0.0 {
         return;
     }
+    let floor = machine_floor(10.0);
+    println!(
+        "\nMachine floor, no IPC, 10 s each: a spinning thread lost the CPU for > 0.5 ms {} times \
+         (longest {:.1} ms); a bare 1 kHz absolute sleeper (as the plant's clock) woke > 500 µs \
+         late in {} of {} periods (longest {:.1} ms): ≈ {:.0} misses per 50 000 samples from \
+         the machine alone.",
+        floor.spin_gaps,
+        floor.spin_max_ms,
+        floor.late_wakeups,
+        floor.periods,
+        floor.sleep_max_ms,
+        floor.late_wakeups as f64 * 50_000.0 / floor.periods as f64
+    );
     let rt = scenario(rt_duration);
     println!("\nRealtime, 1 kHz, deadline 500 µs, {rt_duration} s ({} samples); latencies in µs (p50 / p99 / p99.9 / max):\n", rt.intervals() + 1);
     println!("| placement | misses | sensor→actuator | plant→observer | observer→controller | controller→plant | release jitter | other load |");
