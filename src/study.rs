@@ -114,7 +114,10 @@ pub fn write_outputs(out: &Path, sc: &LoadedScenario, outcomes: &[Outcome]) -> R
             diverged: o.log.divergence.as_ref().map(ToString::to_string),
         })
         .collect();
-    Ok(table::render(&rows))
+    Ok(table::render(
+        &rows,
+        sc.scenario.reference.phases.is_empty(),
+    ))
 }
 
 fn write_plots(out: &Path, sc: &LoadedScenario, outcomes: &[Outcome]) -> Result<Vec<PathBuf>> {

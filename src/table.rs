@@ -53,8 +53,12 @@ fn grid(cells: &[Vec<String>]) -> String {
 }
 
 /// Render the two tables as plain text: Figure 10's indices on y, then the requirements
-/// (position accuracy ρ, force accuracy, observer accuracy).
-pub fn render(rows: &[Row<'_>]) -> String {
+/// (position accuracy ρ, force accuracy, observer accuracy), then the contact table of a run
+/// against a surface. `paper_stages` says whether the scenario has the paper's fixed
+/// set-points and stages; without them (a phased scenario such as `wall`) the first two tables
+/// would measure against the wrong references, so a note replaces them (`metrics.json` keeps
+/// every number).
+pub fn render(rows: &[Row<'_>], paper_stages: bool) -> String {
     let mut fig10 = vec![[
         "controller",
         "convergence [s]",
@@ -100,13 +104,22 @@ pub fn render(rows: &[Row<'_>]) -> String {
         ]);
     }
     let mut out = String::new();
-    let _ = writeln!(
-        out,
-        "Figure 10 indices on y (lower is better; convergence = settle time into ±2 cm):"
-    );
-    out += &grid(&fig10);
-    let _ = writeln!(out, "\nRequirements: rho = position error / L (≤ 0.1), force within ±5 % of F_d, ESO error (21-50 s):");
-    out += &grid(&req);
+    if paper_stages {
+        let _ = writeln!(
+            out,
+            "Figure 10 indices on y (lower is better; convergence = settle time into ±2 cm):"
+        );
+        out += &grid(&fig10);
+        let _ = writeln!(out, "\nRequirements: rho = position error / L (≤ 0.1), force within ±5 % of F_d, ESO error (21-50 s):");
+        out += &grid(&req);
+    } else {
+        let _ = writeln!(
+            out,
+            "The scenario's references are phased ([[reference.phases]]): the paper's Figure 10 \
+             indices and requirements (fixed set-points, stages 3-10-20-50 s) do not apply and \
+             are not shown (metrics.json has them)."
+        );
+    }
     out += &contact_table(rows);
     for r in rows {
         if let Some(d) = &r.diverged {

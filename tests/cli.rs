@@ -136,6 +136,11 @@ fn the_wall_scenario_is_shown_and_simulated_with_the_contact_columns() {
         "{}",
         String::from_utf8_lossy(&run.stderr)
     );
+    // Phased references: the contact table, not the paper's stage tables.
+    let printed = String::from_utf8(run.stdout).unwrap();
+    assert!(printed.contains("Contact ("), "{printed}");
+    assert!(printed.contains("do not apply"), "{printed}");
+    assert!(!printed.contains("Figure 10 indices on y"), "{printed}");
     let csv = std::fs::read_to_string(dir.join("o/cngftsm.csv")).unwrap();
     let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
     assert_eq!(&header[header.len() - 2..], ["F_meas", "F_contact"]);
