@@ -1,22 +1,14 @@
 //! End-to-end tests of the `amsim` binary: outputs, bit-identical CSVs, errors, exit codes.
 
 use amsim_controller::{simulate, ControllerKind, Scenario};
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::PathBuf;
 
-fn amsim(dir: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_amsim"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("amsim runs")
-}
+mod common;
+
+use common::amsim;
 
 fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("amsim-cli-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    common::temp_dir("cli", name)
 }
 
 #[test]
