@@ -37,7 +37,9 @@ def main():
     pv = {v.name.decode(): v.reference for v in ex.slave_variables(plant)}
     cv = {v.name.decode(): v.reference for v in ex.slave_variables(ctl)}
     ex.string_initial_value(ctl, cv["controller"], a.controller)
-    for n in STATE:
+    # The measured state and the board sensor's reading (F_meas: 0 without a wall; the
+    # controller uses it with options.force_feedback = measured).
+    for n in STATE + ["F_meas"]:
         assert ex.connect_real_variables(plant, pv[n], ctl, cv[n]) == 0
     for n in ["U1", "U2", "U3", "U4"]:
         assert ex.connect_real_variables(ctl, cv[n], plant, pv[n]) == 0

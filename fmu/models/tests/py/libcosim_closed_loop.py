@@ -50,7 +50,9 @@ def main(argv):
     pvr = {v.name.decode(): v.reference for v in ex.slave_variables(plant)}
     cvr = {v.name.decode(): v.reference for v in ex.slave_variables(ctl)}
     assert ex.string_initial_value(ctl, cvr["controller"], kind)
-    for name in STATE:
+    # The measured state and the board sensor's reading (F_meas: 0 without a wall; the
+    # controller uses it with options.force_feedback = measured).
+    for name in STATE + ["F_meas"]:
         assert ex.connect_real_variables(plant, pvr[name], ctl, cvr[name]) == 0, name
     for name in U:
         assert ex.connect_real_variables(ctl, cvr[name], plant, pvr[name]) == 0, name
