@@ -5,7 +5,8 @@
 
 mod common;
 
-use amsim_controller::ControllerKind;
+use amsim_controller::closed_loop::{ControllerOutput, ControllerStack, PlantStack};
+use amsim_controller::{ControllerKind, Scenario};
 use amsim_ipc::spec::Mode;
 use common::*;
 
@@ -93,4 +94,39 @@ fn a_short_realtime_run_keeps_its_pace_and_reports_its_statistics() {
     );
     assert_clean(&r.domain_prefix);
     std::fs::remove_dir_all(out).unwrap();
+}
+
+/// Fly `sc` in process for 3 s holding the command of sample `from` for `len` samples (what a
+/// stall does to a realtime run); the final y–z distance from (1, 1), or infinity on divergence.
+fn yz_error_after_hold(sc: &Scenario, from: u64, len: u64) -> f64 {
+    let mut plant = PlantStack::new(sc);
+    let mut ctl = ControllerStack::new(sc, ControllerKind::Cngftsm);
+    let mut held = ControllerOutput::default();
+    let n = sc.intervals();
+    for k in 0..n {
+        let out = ctl.sample(&plant.measure(k), &held.command);
+        if !(from..from + len).contains(&k) {
+            held = out;
+        }
+        if plant.advance(k, &held.command).is_err() {
+            return f64::INFINITY;
+        }
+    }
+    let s = plant.measure(n).state.0;
+    (s[1] - 1.0).hypot(s[2] - 1.0)
+}
+
+/// Why the realtime tests fly the calm scenario: in process, a held command that the paper
+/// scenario's violent first second cannot survive leaves the calm one on its set-point.
+#[test]
+fn the_calm_scenario_survives_held_commands_the_paper_scenario_does_not() {
+    let calm = calm_scenario(3.0);
+    for from in [0, 100, 300] {
+        let e = yz_error_after_hold(&calm, from, 100);
+        assert!(e < 1e-3, "calm, 100 ms hold from sample {from}: {e} m");
+    }
+    let paper = scenario(3.0);
+    assert!(yz_error_after_hold(&paper, 300, 0) < 1e-3);
+    let e = yz_error_after_hold(&paper, 300, 30);
+    assert!(e > 1.0, "paper, 30 ms hold from sample 300: {e} m");
 }

@@ -28,8 +28,8 @@ pub fn scenario(duration: f64) -> Scenario {
 /// The paper scenario without its wind, shortened to `duration` s: the same take-off to
 /// (0, 1, 1), but gentle enough (tilt ≤ 0.7 rad instead of 1.46) that a burst of held commands
 /// on a loaded machine rarely makes it diverge. Realtime tests use it; in-process, a 100 ms
-/// hold anywhere in its first second keeps it stable, while in the paper scenario a 30 ms hold
-/// at t = 0.3 s already diverges.
+/// hold at t = 0, 0.1 or 0.3 s keeps it on its set-point, while in the paper scenario a 30 ms
+/// hold at t = 0.3 s already runs away (`realtime.rs` pins both).
 pub fn calm_scenario(duration: f64) -> Scenario {
     let mut over = vec![format!("simulation.duration={duration}")];
     for ch in ["x", "y", "z", "phi", "theta", "psi"] {
