@@ -83,8 +83,8 @@ struct Trace {
 /// Drive the pieces exactly as [`ClosedLoop::step`] does and record what flows between them.
 fn trace() -> Trace {
     let sc = scenario();
-    let mut plant = PlantStack::new(&sc);
-    let mut ctrl = ControllerStack::new(&sc, ControllerKind::Cngftsm);
+    let mut plant = PlantStack::from_scenario(&sc);
+    let mut ctrl = ControllerStack::from_scenario(&sc, ControllerKind::Cngftsm);
     let mut t = Trace {
         meas: Vec::with_capacity(SAMPLES as usize),
         applied: Vec::with_capacity(SAMPLES as usize),
@@ -107,7 +107,7 @@ fn trace() -> Trace {
     // The pieces reproduce the loop bit for bit.
     let mut cl = ClosedLoop::new(&sc, ControllerKind::Cngftsm);
     while cl.step().unwrap() {}
-    assert_eq!(cl.plant.plant.state(), plant.plant.state());
+    assert_eq!(cl.plant.plant().state(), plant.plant().state());
     t
 }
 
@@ -133,7 +133,7 @@ mod pieces {
     #[divan::bench]
     fn observer_update(bencher: Bencher) {
         let t = trace();
-        let start: Observer = t.controller.observer.clone();
+        let start: Observer = t.controller.observer().clone();
         bencher
             .counter(ItemsCount::new(SAMPLES))
             .with_inputs(|| start.clone())
@@ -148,7 +148,7 @@ mod pieces {
     #[divan::bench]
     fn law_compute(bencher: Bencher) {
         let t = trace();
-        let start: ControlLaw = t.controller.law.clone();
+        let start: ControlLaw = t.controller.law().clone();
         bencher
             .counter(ItemsCount::new(SAMPLES))
             .with_inputs(|| start.clone())

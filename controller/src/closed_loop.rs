@@ -34,14 +34,14 @@ pub struct Divergence {
 }
 
 /// Observer and control law: what runs on the flight computer (steps 2–3).
+///
+/// Its `sample*`/`control` methods are the one place where references, estimates and the law
+/// are composed into a [`ControllerOutput`]; every runtime calls them.
 #[derive(Debug, Clone)]
 pub struct ControllerStack {
-    /// The observers.
-    pub observer: Observer,
-    /// The control law.
-    pub law: ControlLaw,
-    /// References.
-    pub reference: ReferenceConfig,
+    observer: Observer,
+    law: ControlLaw,
+    reference: ReferenceConfig,
 }
 
 /// Everything the controller side produced at one sample.
@@ -59,37 +59,79 @@ pub struct ControllerOutput {
 
 impl ControllerStack {
     /// The controller side of `scenario` with law `kind`.
-    pub fn new(scenario: &Scenario, kind: ControllerKind) -> Self {
-        let h = scenario.simulation.h;
+    pub fn from_scenario(scenario: &Scenario, kind: ControllerKind) -> Self {
         Self {
-            observer: Observer::new(
-                &scenario.observer,
-                scenario.options.eso_input,
-                scenario.plant,
-                h,
-            ),
-            law: ControlLaw::new(
-                kind,
-                scenario.plant,
-                &scenario.gains(),
-                &scenario.options,
-                h,
-            ),
+            observer: Observer::from_scenario(scenario),
+            law: ControlLaw::new(kind, scenario),
             reference: scenario.reference.clone(),
         }
     }
 
+    /// The observers.
+    pub fn observer(&self) -> &Observer {
+        &self.observer
+    }
+
+    /// The control law.
+    pub fn law(&self) -> &ControlLaw {
+        &self.law
+    }
+
     /// Steps 2–3 for measurement `meas`, given the command `applied` held over the previous
-    /// interval (ignored at the first sample).
+    /// interval (ignored at the first sample), with the scenario's references.
     #[inline(always)]
     pub fn sample(&mut self, meas: &Measurement, applied: &Command) -> ControllerOutput {
+        self.observe_and_control(meas, applied, None)
+    }
+
+    /// [`Self::sample`] with references given from outside instead of the scenario's.
+    #[inline(always)]
+    pub fn sample_with_reference(
+        &mut self,
+        meas: &Measurement,
+        applied: &Command,
+        reference: ReferenceSample,
+    ) -> ControllerOutput {
+        self.observe_and_control(meas, applied, Some(reference))
+    }
+
+    /// Step 3 alone, for a controller whose estimates come from elsewhere (an observer in
+    /// another process): the law on `meas` and `estimates` with the scenario's references.
+    /// This stack's own observer is not advanced.
+    #[inline(always)]
+    pub fn control(&mut self, meas: &Measurement, estimates: Estimates) -> ControllerOutput {
+        self.compose(meas, estimates, None, None)
+    }
+
+    #[inline(always)]
+    fn observe_and_control(
+        &mut self,
+        meas: &Measurement,
+        applied: &Command,
+        reference: Option<ReferenceSample>,
+    ) -> ControllerOutput {
         // Both pieces need the measured attitude's sines and cosines: compute them once.
         let trig = AttitudeTrig::of(meas.state.angles());
         let estimates = self.observer.update_with_trig(meas, applied, &trig);
-        let reference = self.reference.at(meas.t);
-        let (command, diagnostics) = self
-            .law
-            .compute_with_trig(meas, &estimates, &reference, &trig);
+        self.compose(meas, estimates, reference, Some(&trig))
+    }
+
+    /// References (the scenario's unless given) → law → output: the only composition.
+    #[inline(always)]
+    fn compose(
+        &mut self,
+        meas: &Measurement,
+        estimates: Estimates,
+        reference: Option<ReferenceSample>,
+        trig: Option<&AttitudeTrig>,
+    ) -> ControllerOutput {
+        let reference = reference.unwrap_or_else(|| self.reference.at(meas.t));
+        let (command, diagnostics) = match trig {
+            Some(trig) => self
+                .law
+                .compute_with_trig(meas, &estimates, &reference, trig),
+            None => self.law.compute(meas, &estimates, &reference),
+        };
         ControllerOutput {
             reference,
             estimates,
@@ -124,13 +166,13 @@ impl ControllerStack {
 #[derive(Debug, Clone)]
 pub struct PlantStack {
     /// The plant.
-    pub plant: Plant,
+    plant: Plant,
     /// Sample period h, s.
-    pub h: f64,
+    h: f64,
     /// The sensor's held reading, N.
     sensor_hold: f64,
     /// Sensor noise added by [`Self::measure`].
-    pub sensors: SensorNoise,
+    sensors: SensorNoise,
 }
 
 /// The truth at one sample: the true state and disturbances (what the observers try to
@@ -151,7 +193,7 @@ pub struct Truth {
 
 impl PlantStack {
     /// The plant of `scenario` at its initial state.
-    pub fn new(scenario: &Scenario) -> Self {
+    pub fn from_scenario(scenario: &Scenario) -> Self {
         Self {
             plant: Plant::new(
                 scenario.true_plant(),
@@ -165,6 +207,21 @@ impl PlantStack {
             sensor_hold: 0.0,
             sensors: scenario.sensors,
         }
+    }
+
+    /// The true plant.
+    pub fn plant(&self) -> &Plant {
+        &self.plant
+    }
+
+    /// The true plant, mutably (to restore a saved state).
+    pub fn plant_mut(&mut self) -> &mut Plant {
+        &mut self.plant
+    }
+
+    /// Sample period h, s.
+    pub fn h(&self) -> f64 {
+        self.h
     }
 
     /// The sensor's held reading (part of the plant side's state, for save/restore), N.
@@ -345,8 +402,8 @@ impl ClosedLoop {
     /// The loop of `scenario` with law `kind`, at sample 0.
     pub fn new(scenario: &Scenario, kind: ControllerKind) -> Self {
         Self {
-            plant: PlantStack::new(scenario),
-            controller: ControllerStack::new(scenario, kind),
+            plant: PlantStack::from_scenario(scenario),
+            controller: ControllerStack::from_scenario(scenario, kind),
             applied: Command::default(),
             k: 0,
             intervals: scenario.intervals(),
@@ -388,7 +445,7 @@ impl ClosedLoop {
         let meas = self.plant.measure(k);
         let truth = self.plant.truth(k);
         let out = self.controller.sample(&meas, &self.applied);
-        let row = assemble_sample(self.plant.plant.params(), &meas, &truth, &out);
+        let row = assemble_sample(self.plant.plant().params(), &meas, &truth, &out);
         Some((row, self.finish(k, &out)))
     }
 
@@ -448,13 +505,13 @@ mod tests {
     fn logged_and_unlogged_steps_follow_the_same_trajectory() {
         let mut sc = Scenario::paper();
         sc.simulation.duration = 1.0;
-        let mut a = ClosedLoop::new(&sc, ControllerKind::Cngftsm);
+        let mut a = ClosedLoop::new(&sc, ControllerKind::PAPER);
         let mut b = a.clone();
         while a.step().unwrap() {}
         while let Some((_, r)) = b.step_logged() {
             r.unwrap();
         }
-        assert_eq!(a.plant.plant.state(), b.plant.plant.state());
+        assert_eq!(a.plant.plant().state(), b.plant.plant().state());
         assert_eq!(a.k(), 1001);
     }
 
@@ -463,7 +520,7 @@ mod tests {
         let mut sc = Scenario::paper();
         sc.simulation.duration = 5.0;
         sc.plant.ix = 1e-300; // absurd inertia: the attitude blows up at once
-        let log = simulate(&sc, ControllerKind::Cngftsm);
+        let log = simulate(&sc, ControllerKind::PAPER);
         let d = log.divergence.expect("diverges");
         assert!(d.t <= 5.0);
         assert!(!log.rows.is_empty());

@@ -23,6 +23,6 @@ pub mod signals;
 pub mod trig;
 
 pub use closed_loop::{simulate, ClosedLoop, ControllerStack, Divergence, PlantStack, RunLog};
-pub use law::ControllerKind;
+pub use law::{ControllerKind, UnknownLaw};
 pub use sample::{Sample, COLUMNS};
 pub use scenario::{Scenario, ScenarioError};

@@ -5,7 +5,7 @@
 //! rejected with the file name, line and key; `--set key=value` overrides are applied on top and
 //! named in their own errors.
 
-use crate::gains::{AllGains, CngftsmGains, CnsmGains, CpidGains, IbcGains, ObserverGains};
+use crate::gains::ObserverGains;
 use crate::metrics::MetricsConfig;
 use crate::options::Options;
 use crate::reference::ReferenceConfig;
@@ -99,44 +99,47 @@ impl InitialState {
     }
 }
 
-/// A complete scenario.
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct Scenario {
-    /// Sampling and integration.
-    pub simulation: SimulationConfig,
-    /// Nominal plant parameters: the controllers' model, and the true plant unless `[mismatch]`
-    /// says otherwise.
-    pub plant: PlantParams,
-    /// Initial state.
-    pub initial: InitialState,
-    /// References and force sequencing.
-    pub reference: ReferenceConfig,
-    /// Disturbances per channel.
-    pub disturbance: Disturbance,
-    /// The contact surface and its force sensor (disabled in the paper scenario).
-    pub contact: ContactParams,
-    /// Observer gains.
-    pub observer: ObserverGains,
-    /// Interpretation options.
-    pub options: Options,
-    /// CNGFTSM / GFTSM gains.
-    pub cngftsm: CngftsmGains,
-    /// CNSM gains.
-    pub cnsm: CnsmGains,
-    /// CPID gains.
-    pub cpid: CpidGains,
-    /// IBC gains.
-    pub ibc: IbcGains,
-    /// Metric settings.
-    pub metrics: MetricsConfig,
-    /// Sensor noise on the measurement the controller sees (off in the paper).
-    pub sensors: SensorNoise,
-    /// Rotors: mixer, thrust limits, motor lag (off in the paper).
-    pub actuators: ActuatorConfig,
-    /// How the true plant differs from `[plant]` (factors 1 in the paper).
-    pub mismatch: Mismatch,
+/// Generates [`Scenario`] with one gains section per law of the table that has gains.
+macro_rules! define_scenario {
+    (() $($name:ident : $V:ident => $law:ty, $label:literal, $descr:literal $(, gains $G:ty)?;)*) => {
+        /// A complete scenario.
+        #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+        #[serde(default, deny_unknown_fields)]
+        pub struct Scenario {
+            /// Sampling and integration.
+            pub simulation: SimulationConfig,
+            /// Nominal plant parameters: the controllers' model, and the true plant unless
+            /// `[mismatch]` says otherwise.
+            pub plant: PlantParams,
+            /// Initial state.
+            pub initial: InitialState,
+            /// References and force sequencing.
+            pub reference: ReferenceConfig,
+            /// Disturbances per channel.
+            pub disturbance: Disturbance,
+            /// The contact surface and its force sensor (disabled in the paper scenario).
+            pub contact: ContactParams,
+            /// Observer gains.
+            pub observer: ObserverGains,
+            /// Interpretation options.
+            pub options: Options,
+            $($(
+                #[doc = concat!($label, " gains.")]
+                pub $name: $G,
+            )?)*
+            /// Metric settings.
+            pub metrics: MetricsConfig,
+            /// Sensor noise on the measurement the controller sees (off in the paper).
+            pub sensors: SensorNoise,
+            /// Rotors: mixer, thrust limits, motor lag (off in the paper).
+            pub actuators: ActuatorConfig,
+            /// How the true plant differs from `[plant]` (factors 1 in the paper).
+            pub mismatch: Mismatch,
+        }
+    };
 }
+
+crate::for_each_law!(define_scenario);
 
 /// Why a scenario was rejected.
 #[derive(Debug, thiserror::Error)]
@@ -178,16 +181,6 @@ impl Scenario {
     /// The embedded wall scenario (MODEL.md §11).
     pub fn wall() -> Self {
         Self::parse(WALL_TOML, "wall", &[]).expect("the embedded wall scenario is valid")
-    }
-
-    /// Gains of every law.
-    pub fn gains(&self) -> AllGains {
-        AllGains {
-            cngftsm: self.cngftsm,
-            cnsm: self.cnsm,
-            cpid: self.cpid,
-            ibc: self.ibc,
-        }
     }
 
     /// The true plant's parameters (`[plant]` with `[mismatch]` applied).
@@ -299,7 +292,7 @@ fn apply_override(table: &mut toml::Table, arg: &str) -> Result<(), ScenarioErro
     };
     let (key, raw) = arg
         .split_once('=')
-        .ok_or_else(|| err("expected key=value, e.g. cngftsm.position.lambda=12".into()))?;
+        .ok_or_else(|| err("expected key=value, e.g. plant.m=2.0".into()))?;
     let key = key.trim();
     let raw = raw.trim();
     let value = match toml::from_str::<toml::Table>(&format!("v = {raw}")) {
@@ -339,10 +332,10 @@ mod tests {
 
     #[test]
     fn partial_file_overrides_only_its_keys() {
-        let s = Scenario::parse("[cngftsm.position]\nlambda = 12\n", "mine.toml", &[]).unwrap();
-        assert_eq!(s.cngftsm.position.lambda, 12.0);
-        assert_eq!(s.cngftsm.position.alpha, 20.0);
-        assert_eq!(s.cngftsm.attitude, Scenario::default().cngftsm.attitude);
+        let s = Scenario::parse("[plant]\nm = 2.5\n", "mine.toml", &[]).unwrap();
+        assert_eq!(s.plant.m, 2.5);
+        assert_eq!(s.plant.g, 9.8);
+        assert_eq!(s.observer, Scenario::default().observer);
     }
 
     fn err(text: &str) -> String {
@@ -360,17 +353,7 @@ mod tests {
     }
 
     #[test]
-    fn even_exponent_negative_epsilon_and_zero_h_are_rejected() {
-        let e = err("[cngftsm.attitude]\np = 4\n");
-        assert!(
-            e.contains("line 2") && e.contains("p = 4") && e.contains("positive odd"),
-            "{e}"
-        );
-        let e = err("[cngftsm.position]\nalpha = 1\nepsilon = -0.5\n");
-        assert!(
-            e.contains("line 3") && e.contains("epsilon") && e.contains("> 0"),
-            "{e}"
-        );
+    fn zero_h_and_a_positive_observer_gain_are_rejected() {
         let e = err("[simulation]\nh = 0\n");
         assert!(e.contains("line 2") && e.contains("h = 0"), "{e}");
         let e = err("[observer]\neta1 = 20\n");
@@ -390,19 +373,16 @@ mod tests {
         let s = Scenario::parse(
             PAPER_TOML,
             "paper",
-            &[
-                "cngftsm.position.lambda=12".into(),
-                "options.switching=sign".into(),
-            ],
+            &["plant.m=2.5".into(), "options.switching=sign".into()],
         )
         .unwrap();
-        assert_eq!(s.cngftsm.position.lambda, 12.0);
+        assert_eq!(s.plant.m, 2.5);
         assert_eq!(s.options.switching, crate::options::Switching::Sign);
-        let e = Scenario::parse("", "x", &["cnsm.p=2".into()])
+        let e = Scenario::parse("", "x", &["simulation.substeps=0".into()])
             .unwrap_err()
             .to_string();
         assert!(
-            e.starts_with("--set cnsm.p=2:") && e.contains("positive odd"),
+            e.starts_with("--set simulation.substeps=0:") && e.contains(">= 1"),
             "{e}"
         );
         let e = Scenario::parse("", "x", &["plant.mass=2".into()])

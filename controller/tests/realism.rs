@@ -90,13 +90,13 @@ fn mass_mismatch_changes_the_plant_but_not_the_controllers_model() {
     sc.mismatch.mass = 1.25;
     sc.mismatch.inertia = 0.8;
     let nominal = short(3.0);
-    let plant = PlantStack::new(&sc);
-    assert_eq!(plant.plant.params().m, 1.8 * 1.25);
-    assert_eq!(plant.plant.params().iz, 0.307 * 0.8);
+    let plant = PlantStack::from_scenario(&sc);
+    assert_eq!(plant.plant().params().m, 1.8 * 1.25);
+    assert_eq!(plant.plant().params().iz, 0.307 * 0.8);
     // Fed the same measurement, the controller of the mismatched scenario computes exactly what
     // the nominal one does: its model is still [plant].
-    let mut a = ControllerStack::new(&sc, ControllerKind::Cngftsm);
-    let mut b = ControllerStack::new(&nominal, ControllerKind::Cngftsm);
+    let mut a = ControllerStack::from_scenario(&sc, ControllerKind::Cngftsm);
+    let mut b = ControllerStack::from_scenario(&nominal, ControllerKind::Cngftsm);
     let mut lp = ClosedLoop::new(&nominal, ControllerKind::Cngftsm);
     let mut applied = Default::default();
     for _ in 0..2000 {
@@ -154,11 +154,11 @@ fn saturated_rotors_stay_within_their_limits_in_closed_loop() {
         if r.is_err() {
             break;
         }
-        let t = lp.plant.plant.rotor_thrusts().unwrap();
+        let t = lp.plant.plant().rotor_thrusts().unwrap();
         assert!(t.iter().all(|&x| (0.5..=7.0).contains(&x)), "{t:?}");
         let want = lp
             .plant
-            .plant
+            .plant()
             .actuators()
             .unwrap()
             .mixer()

@@ -99,8 +99,8 @@ fn a_short_realtime_run_keeps_its_pace_and_reports_its_statistics() {
 /// Fly `sc` in process for 3 s holding the command of sample `from` for `len` samples (what a
 /// stall does to a realtime run); the final y–z distance from (1, 1), or infinity on divergence.
 fn yz_error_after_hold(sc: &Scenario, from: u64, len: u64) -> f64 {
-    let mut plant = PlantStack::new(sc);
-    let mut ctl = ControllerStack::new(sc, ControllerKind::Cngftsm);
+    let mut plant = PlantStack::from_scenario(sc);
+    let mut ctl = ControllerStack::from_scenario(sc, ControllerKind::Cngftsm);
     let mut held = ControllerOutput::default();
     let n = sc.intervals();
     for k in 0..n {

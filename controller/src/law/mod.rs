@@ -1,96 +1,67 @@
-//! The five control laws (MODEL.md §5, §6) behind one common structure.
+//! The control laws (MODEL.md §5, §6) behind one common structure.
 //!
 //! Every law computes per-channel brackets `v`; they share the virtual inputs, the thrust
-//! `U1 = m u_z / (cφ cθ)`, the desired-angle inversion and the torque map (eq. 25):
+//! `U1 = m u_z / (cφ cθ)`, the desired-angle inversion and the torque map (eq. 25), which
+//! [`ControlLaw`] implements once. What differs per law is its brackets and gains (one module
+//! each, a type implementing [`Law`]), what it compensates ([`Compensation`]) and whether it
+//! integrates; the list of laws is [`registry`].
 //!
-//! - **CNGFTSM**: NGFTSM brackets, ESO estimates compensated.
-//! - **GFTSM**: the same brackets, no estimates (D̂ ≡ 0, L̂ ≡ 0).
-//! - **CNSM**: ESO + nonsingular terminal sliding mode in the position loop, the CNGFTSM
-//!   attitude law.
-//! - **CPID**: ESO + PID. Its sliding variables are reported as 0.
-//! - **IBC**: integral backstepping, no ESO; the known gyroscopic term replaces L̂. Its sliding
-//!   variables report the backstepping error e2.
-//!
-//! Integrators (CPID, IBC) are advanced after the command is computed, `I_{k+1} = I_k + h e_k`;
-//! the x channel's integrator is frozen in force mode.
+//! Integrators are advanced after the command is computed, `I_{k+1} = I_k + h e_k`; the x
+//! channel's integrator is frozen in force mode.
 
 pub mod inversion;
+pub mod param;
+pub mod registry;
 pub mod surface;
 
-use crate::gains::AllGains;
+/// Declares the law modules `law/<name>.rs` of the table.
+macro_rules! declare_law_modules {
+    (() $($name:ident : $V:ident => $law:ty, $label:literal, $descr:literal $(, gains $G:ty)?;)*) => {
+        $(
+            #[doc = concat!($label, ": ", $descr, ".")]
+            pub mod $name;
+        )*
+    };
+}
+
+crate::for_each_law!(declare_law_modules);
+
 use crate::options::{DesiredRate, ForceFeedback, Options, U4Scaling};
+use crate::scenario::Scenario;
 use crate::signals::{Command, Estimates, LawDiagnostics, Measurement, ReferenceSample};
 use crate::trig::AttitudeTrig;
 use amsim_plant::PlantParams;
 use inversion::{desired_angles, force_pitch, force_pitch_rate};
-use serde::{Deserialize, Serialize};
-use surface::{ibc, pid, Cnsm, Ngftsm};
+use registry::LawSet;
+pub use registry::{ControllerKind, UnknownLaw, GAIN_PARAM_COUNT};
 
-/// Which control law.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum ControllerKind {
-    /// Composite nonsingular global fast terminal sliding mode + ESO (the paper's law).
-    Cngftsm,
-    /// Nonsingular global fast terminal sliding mode without observer.
-    Gftsm,
-    /// Composite nonsingular (terminal) sliding mode + ESO.
-    Cnsm,
-    /// Composite PID + ESO.
-    Cpid,
-    /// Integral backstepping.
-    Ibc,
+/// What a law adds to its brackets as the disturbance estimate.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Compensation {
+    /// The ESO estimates D̂/m and L̂.
+    Estimates,
+    /// No estimate in the position loop; the known gyroscopic term in place of L̂.
+    Gyroscopic,
+    /// Nothing (D̂ ≡ 0, L̂ ≡ 0).
+    Nothing,
 }
 
-impl ControllerKind {
-    /// All five, in the paper's order.
-    pub const ALL: [Self; 5] = [
-        Self::Cngftsm,
-        Self::Gftsm,
-        Self::Cnsm,
-        Self::Cpid,
-        Self::Ibc,
-    ];
+/// One control law's brackets: what makes it that law. The rest of the step (virtual inputs,
+/// thrust, inversion, torques, integrators) is [`ControlLaw`]'s, shared by all.
+pub trait Law: Sized {
+    /// What the law compensates with.
+    const COMPENSATION: Compensation;
+    /// Whether the law integrates its errors ([`LawState::integral`], for `integral` below).
+    const INTEGRATES: bool;
 
-    /// Lower-case name (CLI value, CSV file stem).
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Cngftsm => "cngftsm",
-            Self::Gftsm => "gftsm",
-            Self::Cnsm => "cnsm",
-            Self::Cpid => "cpid",
-            Self::Ibc => "ibc",
-        }
-    }
+    /// The brackets for the gains and options of `scenario`.
+    fn from_scenario(scenario: &Scenario) -> Self;
 
-    /// Upper-case label as the paper writes it.
-    pub fn label(self) -> &'static str {
-        match self {
-            Self::Cngftsm => "CNGFTSM",
-            Self::Gftsm => "GFTSM",
-            Self::Cnsm => "CNSM",
-            Self::Cpid => "CPID",
-            Self::Ibc => "IBC",
-        }
-    }
+    /// `(v, s)` of a position channel for error `e`, error rate `de` and `integral` = ∫e.
+    fn position(&self, e: f64, de: f64, integral: f64) -> (f64, f64);
 
-    /// Whether the law compensates the ESO estimates.
-    pub fn uses_observer(self) -> bool {
-        matches!(self, Self::Cngftsm | Self::Cnsm | Self::Cpid)
-    }
-
-    /// Parse a lower- or upper-case name.
-    pub fn from_name(s: &str) -> Option<Self> {
-        Self::ALL
-            .into_iter()
-            .find(|k| k.name().eq_ignore_ascii_case(s))
-    }
-}
-
-impl std::fmt::Display for ControllerKind {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
-    }
+    /// `(v, s)` of an attitude channel for error `e`, error rate `de` and `integral` = ∫e.
+    fn attitude(&self, e: f64, de: f64, integral: f64) -> (f64, f64);
 }
 
 /// Lower bound of `cφ cθ` in `U1 = m u_z / (cφ cθ)` (MODEL.md §5 guard).
@@ -99,7 +70,7 @@ pub const TILT_GUARD: f64 = 1e-3;
 /// The law's internal state (integrators, rate filters, counters), for snapshots.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct LawState {
-    /// ∫e of the x, y, z, φ, θ, ψ channels (CPID, IBC).
+    /// ∫e of the x, y, z, φ, θ, ψ channels (laws that integrate).
     pub integral: [f64; 6],
     /// Previous desired angles `[φ_d, θ_d, ψ_d]` (rate filter input).
     pub prev_desired: [f64; 3],
@@ -113,35 +84,16 @@ pub struct LawState {
     pub force_integral: f64,
 }
 
-/// Which position law runs.
-///
-/// The laws' parameters live in separate fields of [`ControlLaw`], not in the variants: with a
-/// data-carrying enum the optimiser may hoist one variant's arithmetic (e.g. a division of two
-/// of its fields) above the match and run it on another variant's bytes. Reinterpreted `u32`
-/// exponents are subnormal floats, and each such operation then costs a microcode assist of
-/// ~150 cycles: a layout change of `Cnsm` once made every CNGFTSM step 40 ns slower that way
-/// (confirmed by the slowdown vanishing under denormals-are-zero). With separate fields any
-/// speculated arithmetic sees that law's own, normal parameters. No result depends on this.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum PositionLaw {
-    Ngftsm,
-    Cnsm,
-    Pid,
-    Ibc,
-}
-
 /// A control law instance: gains, options, controller model and state.
 #[derive(Debug, Clone)]
 pub struct ControlLaw {
     kind: ControllerKind,
     model: PlantParams,
-    gains: AllGains,
     options: Options,
     h: f64,
-    position: PositionLaw,
-    position_smc: Ngftsm,
-    position_cnsm: Cnsm,
-    attitude_smc: Ngftsm,
+    compensation: Compensation,
+    integrates: bool,
+    laws: LawSet,
     state: LawState,
     /// Last force-law pitch, keyed by the exact bits of F_d (constant after the ramp).
     force_pitch: ForcePitchCache,
@@ -171,32 +123,17 @@ impl ForcePitchCache {
 }
 
 impl ControlLaw {
-    /// A law of `kind` with controller model `model`, sample period `h`.
-    pub fn new(
-        kind: ControllerKind,
-        model: PlantParams,
-        gains: &AllGains,
-        options: &Options,
-        h: f64,
-    ) -> Self {
-        let sw = options.switching;
-        let der = options.surface_derivative;
-        let position = match kind {
-            ControllerKind::Cngftsm | ControllerKind::Gftsm => PositionLaw::Ngftsm,
-            ControllerKind::Cnsm => PositionLaw::Cnsm,
-            ControllerKind::Cpid => PositionLaw::Pid,
-            ControllerKind::Ibc => PositionLaw::Ibc,
-        };
+    /// Law `kind` with the gains, options, controller model (`[plant]`) and sample period of
+    /// `scenario`.
+    pub fn new(kind: ControllerKind, scenario: &Scenario) -> Self {
         Self {
             kind,
-            model,
-            gains: *gains,
-            options: *options,
-            h,
-            position,
-            position_smc: Ngftsm::new(gains.cngftsm.position, sw, der),
-            position_cnsm: Cnsm::new(gains.cnsm, gains.cngftsm.position, sw),
-            attitude_smc: Ngftsm::new(gains.cngftsm.attitude, sw, der),
+            model: scenario.plant,
+            options: scenario.options,
+            h: scenario.simulation.h,
+            compensation: kind.compensation(),
+            integrates: kind.integrates(),
+            laws: LawSet::from_scenario(scenario),
             state: LawState::default(),
             force_pitch: ForcePitchCache::default(),
         }
@@ -219,23 +156,13 @@ impl ControlLaw {
 
     #[inline]
     fn position_bracket(&self, i: usize, e: f64, de: f64) -> (f64, f64) {
-        match self.position {
-            PositionLaw::Ngftsm => self.position_smc.bracket(e, de),
-            PositionLaw::Cnsm => self.position_cnsm.bracket(e, de),
-            PositionLaw::Pid => pid(&self.gains.cpid.position, e, de, self.state.integral[i]),
-            PositionLaw::Ibc => ibc(&self.gains.ibc.position, e, de, self.state.integral[i]),
-        }
+        self.laws.position(self.kind, e, de, self.state.integral[i])
     }
 
     #[inline]
     fn attitude_bracket(&self, j: usize, e: f64, de: f64) -> (f64, f64) {
-        match self.kind {
-            ControllerKind::Cpid => {
-                pid(&self.gains.cpid.attitude, e, de, self.state.integral[3 + j])
-            }
-            ControllerKind::Ibc => ibc(&self.gains.ibc.attitude, e, de, self.state.integral[3 + j]),
-            _ => self.attitude_smc.bracket(e, de),
-        }
+        self.laws
+            .attitude(self.kind, e, de, self.state.integral[3 + j])
     }
 
     /// The force the force law turns into a pitch: F_d (the paper), or F_d corrected by the
@@ -303,12 +230,10 @@ impl ControlLaw {
         let vel = st.velocity();
         let ang = st.angles();
         let rates = st.rates();
-        let (d_m, l_hat) = if self.kind.uses_observer() {
-            (est.d_m, est.l)
-        } else if self.kind == ControllerKind::Ibc {
-            ([0.0; 3], m.gyroscopic(rates))
-        } else {
-            ([0.0; 3], [0.0; 3])
+        let (d_m, l_hat) = match self.compensation {
+            Compensation::Estimates => (est.d_m, est.l),
+            Compensation::Gyroscopic => ([0.0; 3], m.gyroscopic(rates)),
+            Compensation::Nothing => ([0.0; 3], [0.0; 3]),
         };
 
         // Position loop.
@@ -386,7 +311,7 @@ impl ControlLaw {
         }
 
         // Integrators advance after use.
-        if matches!(self.kind, ControllerKind::Cpid | ControllerKind::Ibc) {
+        if self.integrates {
             for i in 0..3 {
                 if !(i == 0 && r.force_mode) {
                     self.state.integral[i] += self.h * e_pos[i];

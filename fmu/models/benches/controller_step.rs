@@ -49,7 +49,7 @@ fn main() {
     let mut u = [0.0; 4];
     for _ in 0..ROUNDS {
         // In-process.
-        let mut stack = ControllerStack::new(&sc, kind);
+        let mut stack = ControllerStack::from_scenario(&sc, kind);
         let mut applied = Command::default();
         let t0 = Instant::now();
         for (k, x) in traj.iter().enumerate() {

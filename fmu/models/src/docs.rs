@@ -2,10 +2,14 @@
 //! generated from the models' variable tables).
 
 /// Introduction of `amsim_controller.fmu`.
-pub const CONTROLLER_INTRO: &str = r#"<h2>What it is</h2>
+pub const CONTROLLER_INTRO: &str = concat!(
+    r#"<h2>What it is</h2>
 <p>The sampled controller of amsim (MODEL.md §4–§7): the position and attitude extended state
-observers and the control law selected by <code>controller</code> (CNGFTSM by default; GFTSM,
-CNSM, CPID, IBC). Every gain and every [option] of MODEL.md is a parameter, settable before
+observers and the control law selected by <code>controller</code> ("#,
+    amsim_controller::law_text!(paper_label),
+    " by default; ",
+    amsim_controller::law_text!(other_labels, ", "),
+    r#"). Every gain and every [option] of MODEL.md is a parameter, settable before
 <code>fmi2ExitInitializationMode</code>.</p>
 <h2>Wiring</h2>
 <p>Inputs <code>x … r</code> carry the names of <code>amsim_plant</code>'s outputs and outputs
@@ -25,7 +29,8 @@ measurement delay.</p>
 <p>Unknown value references, wrong types, non-finite inputs, parameters out of range, a step
 that is not h or not at the controller's time, and a diverging command return
 <code>fmi2Error</code> with a logged message naming the variable; the instance is then in the
-error state until <code>fmi2Reset</code> or <code>fmi2SetFMUstate</code>.</p>"#;
+error state until <code>fmi2Reset</code> or <code>fmi2SetFMUstate</code>.</p>"#
+);
 
 /// Introduction of `amsim_plant.fmu`.
 pub const PLANT_INTRO: &str = r#"<h2>What it is</h2>

@@ -85,9 +85,9 @@ fn fmpy_gauss_seidel_loop_is_bit_identical_for_every_controller() {
 /// plant state of t_{k−1} (t_0's at k = 0) with time t_k. The logged state columns are the
 /// plant's own state at t_k.
 fn delayed_run(sc: &Scenario, kind: ControllerKind) -> Vec<Sample> {
-    let mut plant = PlantStack::new(sc);
-    let mut ctl = ControllerStack::new(sc, kind);
-    let params = *plant.plant.params();
+    let mut plant = PlantStack::from_scenario(sc);
+    let mut ctl = ControllerStack::from_scenario(sc, kind);
+    let params = *plant.plant().params();
     let n = sc.intervals();
     let mut applied = Command::default();
     let mut prev = plant.measure(0).state;

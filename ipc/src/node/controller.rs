@@ -1,6 +1,6 @@
 //! The controller node: measurement and estimates in, command out (MODEL.md §7 step 3), with
-//! exactly the calls the in-process loop makes (`reference.at(t)`, then
-//! `law.compute(meas, estimates, reference)`).
+//! the composition the in-process loop uses (`ControllerStack::control`: the scenario's
+//! references, then the law on the measurement and the observer node's estimates).
 
 use super::Context;
 use crate::clock::now_ns;
@@ -8,7 +8,6 @@ use crate::error::{IpcError, Result};
 use crate::payload::{CommandMsg, EstimateMsg, MeasurementMsg};
 use crate::services::{Intake, Outlet, COMMAND, ESTIMATE, MEASUREMENT};
 use crate::spec::{Mode, Role};
-use amsim_controller::closed_loop::ControllerOutput;
 use amsim_controller::ControllerStack;
 use std::time::Instant;
 
@@ -20,7 +19,7 @@ pub fn run(ctx: &mut Context) -> Result<()> {
     let meas_in = Intake::<MeasurementMsg>::open(&ctx.node, MEASUREMENT)?;
     let est_in = Intake::<EstimateMsg>::open(&ctx.node, ESTIMATE)?;
     let outlet = Outlet::<CommandMsg>::open(&ctx.node, COMMAND)?;
-    let mut stack = ControllerStack::new(&ctx.scenario, ctx.spec.controller);
+    let mut stack = ControllerStack::from_scenario(&ctx.scenario, ctx.spec.controller);
     if ctx.handshake()?.is_none() {
         return Ok(());
     }
@@ -77,16 +76,7 @@ pub fn run(ctx: &mut Context) -> Result<()> {
                 skipped += 1;
                 continue;
             };
-            let meas = m.measurement();
-            let estimates = est.estimates();
-            let reference = stack.reference.at(meas.t);
-            let (command, diagnostics) = stack.law.compute(&meas, &estimates, &reference);
-            let out = ControllerOutput {
-                reference,
-                estimates,
-                command,
-                diagnostics,
-            };
+            let out = stack.control(&m.measurement(), est.estimates());
             let mut msg = CommandMsg::new(est.k, est.t, &out, est);
             msg.ctl_recv_ns = recv;
             msg.sent_ns = now_ns();

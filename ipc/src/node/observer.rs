@@ -7,14 +7,14 @@ use crate::error::{IpcError, Result};
 use crate::payload::{EstimateMsg, MeasurementMsg};
 use crate::services::{Intake, Outlet, ESTIMATE, MEASUREMENT};
 use crate::spec::Role;
-use amsim_controller::ControllerStack;
+use amsim_controller::observer::Observer;
 use std::time::Instant;
 
 /// Run the observer until the orchestrator stops it or its watchdog fires.
 pub fn run(ctx: &mut Context) -> Result<()> {
     let intake = Intake::<MeasurementMsg>::open(&ctx.node, MEASUREMENT)?;
     let outlet = Outlet::<EstimateMsg>::open(&ctx.node, ESTIMATE)?;
-    let mut observer = ControllerStack::new(&ctx.scenario, ctx.spec.controller).observer;
+    let mut observer = Observer::from_scenario(&ctx.scenario);
     if ctx.handshake()?.is_none() {
         return Ok(());
     }

@@ -111,7 +111,7 @@ pub fn run(ctx: &mut Context) -> Result<()> {
     let outlet = Outlet::<MeasurementMsg>::open(&ctx.node, MEASUREMENT)?;
     let intake = Intake::<CommandMsg>::open(&ctx.node, COMMAND)?;
     let mut log = AsyncLog::create(&ctx.spec.log_path)?;
-    let mut plant = PlantStack::new(&ctx.scenario);
+    let mut plant = PlantStack::from_scenario(&ctx.scenario);
     let intervals = ctx.scenario.intervals();
     let mut report = PlantReport {
         samples_planned: intervals + 1,
@@ -205,7 +205,7 @@ fn log_and_advance(
 ) -> Result<Option<Divergence>> {
     let meas = plant.measure(k);
     let truth = plant.truth(k);
-    log.push(&assemble_sample(plant.plant.params(), &meas, &truth, out));
+    log.push(&assemble_sample(plant.plant().params(), &meas, &truth, out));
     if k < intervals {
         if let Err(d) = plant.advance(k, &out.command) {
             return Ok(Some(d));

@@ -63,7 +63,7 @@ pub struct ControllerFmu {
 
 impl VariableTable for ControllerFmu {
     fn variables() -> &'static [Variable<Self>] {
-        variables::VARIABLES
+        &variables::VARIABLES
     }
 }
 
@@ -89,10 +89,9 @@ impl ControllerFmu {
             |n| !variables::NON_SCENARIO.contains(&n),
             false,
         )?;
-        let name = params::string_param(self, "controller");
-        let kind = ControllerKind::from_name(&name).ok_or_else(|| {
-            format!("parameter controller: unknown law {name:?}; expected cngftsm, gftsm, cnsm, cpid or ibc")
-        })?;
+        let kind: ControllerKind = params::string_param(self, "controller")
+            .parse()
+            .map_err(|e| format!("parameter controller: {e}"))?;
         Ok((sc, kind))
     }
 
@@ -105,7 +104,7 @@ impl ControllerFmu {
                 self.start_time
             )
         })?;
-        let stack = ControllerStack::new(&sc, kind);
+        let stack = ControllerStack::from_scenario(&sc, kind);
         let base = stack.snapshot();
         self.run = Some(Run {
             stack,
@@ -175,14 +174,8 @@ impl ControllerFmu {
                 force_rate: refs[5],
                 force_mode,
             };
-            let estimates = run.stack.observer.update(&meas, &run.applied);
-            let (command, diagnostics) = run.stack.law.compute(&meas, &estimates, &reference);
-            ControllerOutput {
-                reference,
-                estimates,
-                command,
-                diagnostics,
-            }
+            run.stack
+                .sample_with_reference(&meas, &run.applied, reference)
         } else {
             run.stack.sample(&meas, &run.applied)
         };
@@ -197,7 +190,7 @@ impl ControllerFmu {
         let run = self.running()?;
         Ok(run
             .stack
-            .law
+            .law()
             .snapshot()
             .tilt_guard_hits
             .min(i32::MAX as u64) as i32)
@@ -255,7 +248,13 @@ impl Model for ControllerFmu {
         model_name: "amsim_controller",
         model_identifier: "amsim_controller",
         guid: GUID,
-        description: "Aerial-manipulator controller: position and attitude ESOs with the CNGFTSM law (or GFTSM, CNSM, CPID, IBC), sampled every simulation.h",
+        description: concat!(
+            "Aerial-manipulator controller: position and attitude ESOs with the ",
+            amsim_controller::law_text!(paper_label),
+            " law (or ",
+            amsim_controller::law_text!(other_labels, ", "),
+            "), sampled every simulation.h"
+        ),
         version: env!("CARGO_PKG_VERSION"),
         default_experiment: (0.0, 50.0, 0.001),
         units: crate::units::UNITS,

@@ -1,8 +1,14 @@
 //! The controller FMU's variable table: value reference = position in [`VARIABLES`]. Inputs and
 //! outputs carry the CSV column names of MODEL.md §9; parameters carry the scenario-file keys.
+//! The control laws' gains come from the laws' own parameter tables
+//! ([`amsim_controller::Scenario::gain_params`]), between the other parameters and the inputs.
 
 use super::ControllerFmu;
-use amsim_fmi2::{param, Access, Causality, Dependencies, Variability, Variable};
+use amsim_controller::law::param::{ParamValue, ScenarioParam};
+use amsim_controller::law::GAIN_PARAM_COUNT;
+use amsim_controller::{ControllerKind, Scenario};
+use amsim_fmi2::{param, store, Access, Causality, Dependencies, Variability, Variable};
+use std::sync::LazyLock;
 
 type V = Variable<ControllerFmu>;
 
@@ -66,13 +72,14 @@ macro_rules! out {
     };
 }
 
-/// Every variable of `amsim_controller`.
-pub static VARIABLES: &[V] = &[
-    // Parameters.
+/// The parameters before the gains, as an array expression (value references from 0).
+macro_rules! head {
+    () => { [
     param!(Real "simulation.h", Some("s"), 0.001,
         "Sample period h of the controller. The communication step must equal it."),
-    param!(String "controller", "cngftsm", &["cngftsm", "gftsm", "cnsm", "cpid", "ibc"],
-        "Control law: cngftsm (the paper's CNGFTSM + ESO), gftsm, cnsm, cpid or ibc"),
+    param!(String "controller", ControllerKind::PAPER.name(), &ControllerKind::NAMES,
+        concat!("Control law: ", amsim_controller::law_text!(names, ", "),
+            " (default ", amsim_controller::law_text!(paper_name), ", the paper's)")),
     param!(Boolean "external_references", false,
         "false: the paper references of the reference.* parameters; true: the inputs x_d, y_d, z_d, psi_d, F_d_ref, dF_d_ref, force_mode"),
     param!(Real "plant.m", Some("kg"), 1.8, "Controller model: mass m"),
@@ -112,36 +119,12 @@ pub static VARIABLES: &[V] = &[
     param!(Real "options.force_ki", Some("1/s"), 1.0, "Measured-force correction: integral gain"),
     param!(String "options.eso_input", "realized", &["realized", "commanded"],
         "[option] position-ESO input: realized from U1 and attitude (default) or the commanded u_i"),
-    param!(Real "cngftsm.position.lambda", Some("m/s2"), 10.0, "Position NGFTSM: switching gain lambda (Table 2)"),
-    param!(Real "cngftsm.position.gamma", Some("1/s"), 2.0, "Position NGFTSM: proportional reaching gain gamma"),
-    param!(Real "cngftsm.position.alpha", Some("1/s"), 20.0, "Position NGFTSM: linear surface gain alpha"),
-    param!(Real "cngftsm.position.beta", None, 50.0,
-        "Position NGFTSM: terminal surface gain beta (term scaled by 1/beta; unit m^(1-p/q) s)"),
-    param!(Integer "cngftsm.position.p", 5, "Position NGFTSM: exponent numerator p (positive odd)"),
-    param!(Integer "cngftsm.position.q", 3, "Position NGFTSM: exponent denominator q (positive odd)"),
-    param!(Real "cngftsm.position.epsilon", Some("m/s"), 2.0, "Position NGFTSM: boundary layer epsilon"),
-    param!(Real "cngftsm.attitude.lambda", Some("rad/s2"), 20.0, "Attitude NGFTSM: switching gain lambda (Table 3)"),
-    param!(Real "cngftsm.attitude.gamma", Some("1/s"), 80.0, "Attitude NGFTSM: proportional reaching gain gamma"),
-    param!(Real "cngftsm.attitude.alpha", Some("1/s"), 100.0, "Attitude NGFTSM: linear surface gain alpha"),
-    param!(Real "cngftsm.attitude.beta", None, 200.0, "Attitude NGFTSM: terminal surface gain beta"),
-    param!(Integer "cngftsm.attitude.p", 3, "Attitude NGFTSM: exponent numerator p (positive odd)"),
-    param!(Integer "cngftsm.attitude.q", 3, "Attitude NGFTSM: exponent denominator q (positive odd)"),
-    param!(Real "cngftsm.attitude.epsilon", Some("rad/s"), 2.0, "Attitude NGFTSM: boundary layer epsilon"),
-    param!(Real "cnsm.b", None, 1.5, "CNSM position surface gain b (s = e + |de|^(p/q) sgn(de) / b)"),
-    param!(Integer "cnsm.p", 5, "CNSM exponent numerator p (positive odd, 1 < p/q < 2)"),
-    param!(Integer "cnsm.q", 3, "CNSM exponent denominator q (positive odd)"),
-    param!(Real "cpid.position.kp", Some("1/s2"), 30.0, "CPID position Kp"),
-    param!(Real "cpid.position.ki", Some("1/s3"), 15.0, "CPID position Ki"),
-    param!(Real "cpid.position.kd", Some("1/s"), 12.0, "CPID position Kd"),
-    param!(Real "cpid.attitude.kp", Some("1/s2"), 2700.0, "CPID attitude Kp"),
-    param!(Real "cpid.attitude.ki", Some("1/s3"), 27000.0, "CPID attitude Ki"),
-    param!(Real "cpid.attitude.kd", Some("1/s"), 90.0, "CPID attitude Kd"),
-    param!(Real "ibc.position.c1", Some("1/s"), 2.0, "IBC position c1"),
-    param!(Real "ibc.position.c2", Some("1/s"), 10.0, "IBC position c2"),
-    param!(Real "ibc.position.lambda1", Some("1/s2"), 4.0, "IBC position integral gain lambda1"),
-    param!(Real "ibc.attitude.c1", Some("1/s"), 40.0, "IBC attitude c1"),
-    param!(Real "ibc.attitude.c2", Some("1/s"), 40.0, "IBC attitude c2"),
-    param!(Real "ibc.attitude.lambda1", Some("1/s2"), 1600.0, "IBC attitude integral gain lambda1"),
+    ] };
+}
+
+/// The inputs and outputs after the gains, as an array expression.
+macro_rules! tail {
+    () => { [
     // Inputs: the measured state (wire from amsim_plant by name) and external references.
     meas!(0, "x", "m", "Measured position x"),
     meas!(1, "y", "m", "Measured position y"),
@@ -264,7 +247,7 @@ pub static VARIABLES: &[V] = &[
     out!(
         "s_x",
         Some("m/s"),
-        "Sliding variable of x (0 in force mode; CPID 0, IBC e2)",
+        "Sliding variable of x (0 in force mode; 0 or a law's analogue without a surface, MODEL.md §6)",
         |o| o.diagnostics.s[0]
     ),
     out!("s_y", Some("m/s"), "Sliding variable of y", |o| o
@@ -306,18 +289,57 @@ pub static VARIABLES: &[V] = &[
         },
         dependencies: Dependencies::AllInputs,
     },
-];
+    ] };
+}
+
+/// Every variable of `amsim_controller`: the parameters of `head!`, every law's gains (start
+/// values the paper scenario's), then the inputs and outputs of `tail!`.
+pub static VARIABLES: LazyLock<Vec<V>> = LazyLock::new(|| {
+    let mut vars = Vec::with_capacity(HEAD_LEN + GAIN_PARAM_COUNT + TAIL_LEN);
+    vars.extend(head!());
+    vars.extend(Scenario::paper().gain_params().into_iter().map(gain));
+    vars.extend(tail!());
+    vars
+});
+
+/// A law's gain as a fixed parameter kept in the parameter store (as `param!` declares one).
+fn gain(p: ScenarioParam) -> V {
+    V {
+        name: p.key,
+        description: p.description,
+        causality: Causality::Parameter,
+        variability: Variability::Fixed,
+        access: match p.value {
+            ParamValue::Real(start) => Access::Real {
+                unit: p.unit,
+                start,
+                get: store::get_real,
+                set: Some(store::set_real),
+            },
+            ParamValue::Integer(start) => Access::Integer {
+                start: i32::try_from(start).unwrap_or(i32::MAX),
+                get: store::get_integer,
+                set: Some(store::set_integer),
+            },
+        },
+        dependencies: Dependencies::None,
+    }
+}
+
+const HEAD_LEN: usize = (&head!() as &[V]).len();
+const TAIL_LEN: usize = (&tail!() as &[V]).len();
 
 /// Parameters that are not scenario keys.
 pub const NON_SCENARIO: &[&str] = &["controller", "external_references"];
 
-/// The value reference of the variable called `name` (evaluated at compile time; a name that
-/// is not in the table fails the build).
+/// The value reference of the input or output called `name` (evaluated at compile time; a
+/// name that is not in the table fails the build).
 const fn vr_of(name: &str) -> u32 {
+    let tail: &[V] = &tail!();
     let mut i = 0;
-    while i < VARIABLES.len() {
-        if eq(VARIABLES[i].name.as_bytes(), name.as_bytes()) {
-            return i as u32;
+    while i < tail.len() {
+        if eq(tail[i].name.as_bytes(), name.as_bytes()) {
+            return (HEAD_LEN + GAIN_PARAM_COUNT + i) as u32;
         }
         i += 1;
     }

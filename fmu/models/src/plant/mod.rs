@@ -163,7 +163,7 @@ impl PlantFmu {
             )
         })?;
         self.run = Some(Run {
-            stack: PlantStack::new(&sc),
+            stack: PlantStack::from_scenario(&sc),
             k,
             truth: None,
         });
@@ -201,20 +201,20 @@ impl PlantFmu {
     pub(crate) fn external_attitude(&mut self, j: usize) -> Result<f64, String> {
         let run = self.running()?;
         let t = run.stack.time(run.k);
-        Ok(run.stack.plant.disturbance_at(t)[3 + j])
+        Ok(run.stack.plant_mut().disturbance_at(t)[3 + j])
     }
 
     /// The paper's force estimate m g tan θ (output `F`).
     pub(crate) fn contact_force(&mut self) -> Result<f64, String> {
         let run = self.running()?;
-        let p = run.stack.plant.params();
-        Ok(p.m * p.g * run.stack.plant.state().0[4].tan())
+        let p = run.stack.plant().params();
+        Ok(p.m * p.g * run.stack.plant().state().0[4].tan())
     }
 
     pub(crate) fn thrust_x(&mut self) -> Result<f64, String> {
         let u1 = self.u[0];
         let run = self.running()?;
-        Ok(thrust_x(u1, run.stack.plant.state().angles()))
+        Ok(thrust_x(u1, run.stack.plant().state().angles()))
     }
 }
 
@@ -252,7 +252,7 @@ impl Model for PlantFmu {
     fn do_step(&mut self, t: f64, step: f64) -> Result<(), StepError> {
         let u = self.u;
         let run = self.running().map_err(StepError::Rejected)?;
-        let h = run.stack.h;
+        let h = run.stack.h();
         if !is_sample(t, h, run.k) {
             return Err(StepError::Rejected(format!(
                 "currentCommunicationPoint {t} s is not the plant's time {} s (sample {})",
@@ -271,12 +271,12 @@ impl Model for PlantFmu {
             ))
         })?;
         let cmd = Command { u, virt: [0.0; 3] };
-        let before: State = *run.stack.plant.state();
+        let before: State = *run.stack.plant().state();
         let hold = run.stack.sensor_hold();
         let k0 = run.k;
         for _ in 0..n {
             if let Err(d) = run.stack.advance(run.k, &cmd) {
-                run.stack.plant.set_state(before);
+                run.stack.plant_mut().set_state(before);
                 run.stack.set_sensor_hold(hold);
                 run.k = k0;
                 return Err(StepError::Diverged(format!(
@@ -302,11 +302,11 @@ impl Model for PlantFmu {
             run: self
                 .run
                 .as_ref()
-                .map(|r| (r.k, r.stack.plant.state().0, r.stack.sensor_hold())),
+                .map(|r| (r.k, r.stack.plant().state().0, r.stack.sensor_hold())),
             rotors: self
                 .run
                 .as_ref()
-                .and_then(|r| r.stack.plant.rotor_thrusts()),
+                .and_then(|r| r.stack.plant().rotor_thrusts()),
         }
     }
 
@@ -333,10 +333,10 @@ impl Model for PlantFmu {
                 self.build()?;
                 let run = self.run.as_mut().ok_or("not built")?;
                 run.k = k;
-                run.stack.plant.set_state(State(x));
+                run.stack.plant_mut().set_state(State(x));
                 run.stack.set_sensor_hold(hold);
                 if let Some(t) = s.rotors {
-                    run.stack.plant.set_rotor_thrusts(t);
+                    run.stack.plant_mut().set_rotor_thrusts(t);
                 }
             }
         }
