@@ -4,6 +4,7 @@
 //! The plant node writes a binary log; this glue turns it into `<out>/<controller>.csv` with
 //! [`crate::csv`], the same writer `amsim simulate` uses, and writes `<out>/run.json`.
 
+use crate::law_arg::LawParser;
 use crate::scenario_source;
 use amsim_controller::ControllerKind;
 use amsim_ipc::spec::{Mode, Placement, Role, Timing};
@@ -42,8 +43,8 @@ pub struct RunCmd {
     /// paces the loop on the monotonic clock.
     #[arg(long, value_enum, default_value_t = ModeArg::Lockstep)]
     pub mode: ModeArg,
-    /// The control law (cngftsm, gftsm, cnsm, cpid, ibc).
-    #[arg(long, short, default_value = "cngftsm", value_parser = parse_controller)]
+    /// The control law (any case).
+    #[arg(long, short, value_parser = LawParser, default_value_t = ControllerKind::PAPER)]
     pub controller: ControllerKind,
     /// Scenario: an embedded name (paper) or a TOML file.
     #[arg(long, short)]
@@ -83,13 +84,6 @@ pub struct NodeCmd {
     /// The run specification written by `amsim run`.
     #[arg(long)]
     pub spec: PathBuf,
-}
-
-fn parse_controller(s: &str) -> std::result::Result<ControllerKind, String> {
-    ControllerKind::from_name(s).ok_or_else(|| {
-        let names: Vec<_> = ControllerKind::ALL.iter().map(|k| k.name()).collect();
-        format!("unknown controller `{s}` (one of {})", names.join(", "))
-    })
 }
 
 /// Parse a `--pin` value for a machine with `cpus` CPUs.

@@ -6,6 +6,7 @@
 pub mod bench_cli;
 pub mod csv;
 pub mod ipc_cli;
+pub mod law_arg;
 pub mod plots;
 pub mod scenario_source;
 pub mod study;

@@ -4,11 +4,12 @@
 //! Exit codes: 0 success; 1 bad input or I/O failure; 3 a run diverged (its partial outputs
 //! are still written).
 
+use amsim::law_arg::LawParser;
 use amsim::scenario_source;
 use amsim::study;
 use amsim_controller::ControllerKind;
 use anyhow::Result;
-use clap::{Args, Parser, Subcommand, ValueEnum};
+use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -16,7 +17,12 @@ use std::process::ExitCode;
 #[command(
     name = "amsim",
     version,
-    about = "Aerial manipulator contact-force simulation: CNGFTSM + ESO and four baselines"
+    about = concat!(
+        "Aerial manipulator contact-force simulation: ",
+        amsim_controller::law_text!(paper_label),
+        " + ESO and the baselines ",
+        amsim_controller::law_text!(other_labels, ", ")
+    )
 )]
 struct Cli {
     #[command(subcommand)]
@@ -30,9 +36,9 @@ enum Command {
     Compare(RunArgs),
     /// Run one controller.
     Simulate {
-        /// The control law.
-        #[arg(long, short, value_enum, default_value_t = Controller::Cngftsm)]
-        controller: Controller,
+        /// The control law (any case).
+        #[arg(long, short, value_parser = LawParser, default_value_t = ControllerKind::PAPER)]
+        controller: ControllerKind,
         #[command(flatten)]
         run: RunArgs,
     },
@@ -74,27 +80,6 @@ struct RunArgs {
     /// Output directory.
     #[arg(long, short, default_value = "out")]
     out: PathBuf,
-}
-
-#[derive(Clone, Copy, ValueEnum)]
-enum Controller {
-    Cngftsm,
-    Gftsm,
-    Cnsm,
-    Cpid,
-    Ibc,
-}
-
-impl From<Controller> for ControllerKind {
-    fn from(c: Controller) -> Self {
-        match c {
-            Controller::Cngftsm => Self::Cngftsm,
-            Controller::Gftsm => Self::Gftsm,
-            Controller::Cnsm => Self::Cnsm,
-            Controller::Cpid => Self::Cpid,
-            Controller::Ibc => Self::Ibc,
-        }
-    }
 }
 
 fn run_study(args: &RunArgs, kinds: &[ControllerKind]) -> Result<ExitCode> {
@@ -148,7 +133,7 @@ fn main() -> ExitCode {
         ..RunArgs::default()
     })) {
         Command::Compare(args) => run_study(&args, &ControllerKind::ALL),
-        Command::Simulate { controller, run } => run_study(&run, &[controller.into()]),
+        Command::Simulate { controller, run } => run_study(&run, &[controller]),
         Command::Sweep(cmd) => amsim::sweep::command::run(&cmd),
         Command::Run(cmd) => amsim::ipc_cli::run(&cmd),
         Command::Node(cmd) => amsim::ipc_cli::node(&cmd),

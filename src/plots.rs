@@ -14,8 +14,9 @@
 //! | `contact_force.png`  | with a contact surface only: per controller the sensor's F_meas, the   |
 //! |                      | estimate F = m g tan θ and F_d; and F − F_contact (Fig. 14)            |
 //!
-//! Each run is drawn in a fixed colour per controller label (CNGFTSM red, GFTSM blue, CNSM green,
-//! CPID orange, IBC purple; other labels take further colours), the first run on top.
+//! Each run is drawn in a fixed colour per control law, taken from a palette by the law's position
+//! in `ControllerKind::ALL` (CNGFTSM red, GFTSM blue, CNSM green, CPID orange, IBC purple; other
+//! labels take further colours), the first run on top.
 //! Time series are decimated per bucket of rows keeping the first, last, minimum and maximum
 //! sample (so peaks and chattering envelopes survive), which keeps a full set of plots for five
 //! 50 s runs fast. Non-finite values are skipped (the line is broken there); runs may have
@@ -24,7 +25,7 @@
 //! Text uses the embedded DejaVu Sans font (no system fonts are needed), registered once as
 //! plotters' `"sans-serif"` family.
 
-use amsim_controller::Sample;
+use amsim_controller::{ControllerKind, Sample};
 use plotters::coord::Shift;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
@@ -184,23 +185,31 @@ const REF_STYLE: Style = Style {
     dashed: true,
 };
 
-/// Fixed colours of the paper's five controllers.
+/// Run colours: one per control law in [`ControllerKind::ALL`] order (CNGFTSM red, GFTSM blue,
+/// CNSM green, CPID orange, IBC purple), then further colours for other runs.
+const PALETTE: [RGBColor; 10] = [
+    RGBColor(214, 39, 40),
+    RGBColor(31, 119, 180),
+    RGBColor(44, 160, 44),
+    RGBColor(255, 127, 14),
+    RGBColor(148, 103, 189),
+    RGBColor(23, 190, 207),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
+];
+
+/// The colour of the run labelled `label`, the `index`-th run drawn: its law's palette entry,
+/// or (not a law's label) the `index`-th of the colours after the laws' (cyclically).
 pub(crate) fn color_for(label: &str, index: usize) -> RGBColor {
-    const OTHERS: [RGBColor; 5] = [
-        RGBColor(23, 190, 207),
-        RGBColor(140, 86, 75),
-        RGBColor(227, 119, 194),
-        RGBColor(127, 127, 127),
-        RGBColor(188, 189, 34),
-    ];
-    match label.to_ascii_uppercase().as_str() {
-        "CNGFTSM" => RGBColor(214, 39, 40),
-        "GFTSM" => RGBColor(31, 119, 180),
-        "CNSM" => RGBColor(44, 160, 44),
-        "CPID" => RGBColor(255, 127, 14),
-        "IBC" => RGBColor(148, 103, 189),
-        _ => OTHERS[index % OTHERS.len()],
-    }
+    let laws = ControllerKind::ALL.len();
+    let others = PALETTE.len().saturating_sub(laws).max(1);
+    let slot = ControllerKind::ALL
+        .iter()
+        .position(|k| k.label().eq_ignore_ascii_case(label))
+        .unwrap_or(laws + index % others);
+    PALETTE[slot % PALETTE.len()]
 }
 
 fn run_style(runs: &[Run<'_>], i: usize) -> Style {
@@ -1017,12 +1026,12 @@ fn draw_legend(area: &Area<'_>, entries: &[(String, Glyph)]) -> DrawResult {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use amsim_controller::{simulate, ControllerKind, Scenario};
+    use amsim_controller::{simulate, Scenario};
 
     fn short_runs() -> Vec<(ControllerKind, Vec<Sample>)> {
         let mut sc = Scenario::paper();
         sc.simulation.duration = 2.0;
-        [ControllerKind::Cngftsm, ControllerKind::Gftsm]
+        [ControllerKind::ALL[0], ControllerKind::ALL[1]]
             .into_iter()
             .map(|k| (k, simulate(&sc, k).rows))
             .collect()
@@ -1107,13 +1116,33 @@ mod tests {
     }
 
     #[test]
+    fn each_law_keeps_its_colour_and_other_runs_take_further_ones() {
+        let laws: Vec<RGBColor> = ControllerKind::ALL
+            .iter()
+            .enumerate()
+            .map(|(i, k)| {
+                let c = color_for(k.label(), 7 - i);
+                assert_eq!(c, color_for(&k.name().to_ascii_lowercase(), i), "{k}");
+                c
+            })
+            .collect();
+        for (i, c) in laws.iter().enumerate() {
+            assert!(!laws[..i].contains(c), "two laws share a colour");
+        }
+        for i in 0..3 * PALETTE.len() {
+            let c = color_for("in-process", i);
+            assert!(!laws.contains(&c), "run {i} looks like a law");
+        }
+    }
+
+    #[test]
     fn edge_cases_draw() {
         let data = short_runs();
         // A single run, and the font "registered" again.
         assert!(ensure_font());
         draw_in_memory(
             &[Run {
-                label: "CNGFTSM",
+                label: data[0].0.label(),
                 rows: &data[0].1,
             }],
             [0.0, 1.0, 1.0],
@@ -1142,7 +1171,7 @@ mod tests {
         }
         draw_in_memory(
             &[Run {
-                label: "GFTSM",
+                label: data[1].0.label(),
                 rows: &blown,
             }],
             [0.0, 1.0, 1.0],
@@ -1177,11 +1206,11 @@ mod tests {
         ];
         let runs = [
             Run {
-                label: "CNGFTSM",
+                label: data[0].0.label(),
                 rows: &broken,
             },
             Run {
-                label: "GFTSM",
+                label: data[1].0.label(),
                 rows: short,
             },
             Run {

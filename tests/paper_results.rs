@@ -105,10 +105,14 @@ fn eso_error_in_the_stable_stage_matches_the_analytic_bound() {
 /// Figure 10 ranks CNGFTSM first on convergence, anti-interference and stability of y.
 #[test]
 fn cngftsm_ranks_first_on_the_figure_10_indices() {
-    let ms: Vec<(ControllerKind, Metrics)> =
-        ControllerKind::ALL.iter().map(|&k| (k, run(k).1)).collect();
-    let cn = &ms[0].1.figure10_y;
-    for (k, m) in &ms[1..] {
+    let cn = &run(ControllerKind::Cngftsm).1.figure10_y;
+    let others: Vec<(ControllerKind, Metrics)> = ControllerKind::ALL
+        .into_iter()
+        .filter(|&k| k != ControllerKind::Cngftsm)
+        .map(|k| (k, run(k).1))
+        .collect();
+    assert_eq!(others.len(), ControllerKind::ALL.len() - 1);
+    for (k, m) in &others {
         let f = &m.figure10_y;
         if let Some(c) = f.convergence {
             assert!(cn.convergence.unwrap() < c, "{k} converges faster");

@@ -1,6 +1,7 @@
 //! `amsim sweep`: arguments, the progress bar and the outputs of a Monte-Carlo sweep.
 
 use super::{plots, report, Range, SweepConfig};
+use crate::law_arg::LawParser;
 use crate::scenario_source;
 use amsim_controller::ControllerKind;
 use anyhow::{bail, Context, Result};
@@ -25,14 +26,15 @@ pub struct SweepCmd {
     /// Sweep seed (same seed, same draws, same results).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Controllers, comma-separated.
+    /// Controllers, comma-separated (any case).
     #[arg(
         long,
         short,
         value_delimiter = ',',
-        default_value = "cngftsm,gftsm,cnsm,cpid,ibc"
+        value_parser = LawParser,
+        default_value = amsim_controller::law_text!(names, ",")
     )]
-    pub controllers: Vec<String>,
+    pub controllers: Vec<ControllerKind>,
     /// Range of the wind factor on every [disturbance] term, LO:HI.
     #[arg(long, default_value = "0.8:1.2")]
     pub disturbance: Range,
@@ -85,10 +87,7 @@ impl SweepCmd {
     /// The controllers named by `--controllers`.
     pub fn kinds(&self) -> Result<Vec<ControllerKind>> {
         let mut kinds = Vec::new();
-        for name in &self.controllers {
-            let k = ControllerKind::from_name(name.trim()).with_context(|| {
-                format!("unknown controller `{name}` (cngftsm, gftsm, cnsm, cpid, ibc)")
-            })?;
+        for &k in &self.controllers {
             if !kinds.contains(&k) {
                 kinds.push(k);
             }

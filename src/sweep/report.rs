@@ -270,13 +270,13 @@ mod tests {
 
     #[test]
     fn summary_counts_successes_and_takes_percentiles_per_controller() {
-        use ControllerKind::*;
+        let [a, b] = [ControllerKind::ALL[0], ControllerKind::ALL[4]];
         let mut rs: Vec<TrialResult> = (0..10)
-            .map(|i| result(i, Cngftsm, 0.01 * (i + 1) as f64, true))
+            .map(|i| result(i, a, 0.01 * (i + 1) as f64, true))
             .collect();
-        rs.push(result(0, Ibc, f64::INFINITY, false));
-        rs.push(result(1, Ibc, 0.5, true));
-        let s = summarize(&rs, &[Cngftsm, Ibc]);
+        rs.push(result(0, b, f64::INFINITY, false));
+        rs.push(result(1, b, 0.5, true));
+        let s = summarize(&rs, &[a, b]);
         assert_eq!((s[0].trials, s[0].successes, s[0].diverged), (10, 10, 0));
         assert_eq!(s[0].force_error[0], 0.05);
         assert_eq!(s[0].force_error[1], 0.09);
@@ -290,7 +290,7 @@ mod tests {
             .lines()
             .nth(2)
             .unwrap()
-            .starts_with("ibc,2,1,0.5,1,1,1,"));
+            .starts_with(&format!("{},2,1,0.5,1,1,1,", b.name())));
         let sweep = sweep_csv(&rs, &SweepConfig::default());
         assert_eq!(sweep.lines().count(), 13);
         assert!(sweep
