@@ -271,7 +271,7 @@ impl std::fmt::Display for ControllerKind {
 
 /// A name that is not a law's.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("unknown controller `{0}` (one of {list})", list = crate::law_text!(names, ", "))]
+#[error("unknown controller {0:?} (one of {list})", list = crate::law_text!(names, ", "))]
 pub struct UnknownLaw(pub String);
 
 impl std::str::FromStr for ControllerKind {
@@ -316,7 +316,7 @@ mod tests {
             assert_eq!(serde_json::from_str::<ControllerKind>(&json).unwrap(), k);
         }
         let e = "lqr".parse::<ControllerKind>().unwrap_err().to_string();
-        assert!(e.contains("`lqr`"), "{e}");
+        assert!(e.contains("\"lqr\""), "{e}");
         for k in ControllerKind::ALL {
             assert!(e.contains(k.name()), "{e}");
         }
@@ -339,17 +339,19 @@ mod tests {
     #[test]
     fn compensation_and_integrators_are_the_models() {
         use ControllerKind::*;
-        let observer: Vec<_> = ControllerKind::ALL
-            .into_iter()
-            .filter(|k| k.uses_observer())
-            .collect();
-        assert_eq!(observer, [Cngftsm, Cnsm, Cpid]);
-        assert_eq!(Ibc.compensation(), Compensation::Gyroscopic);
-        assert_eq!(Gftsm.compensation(), Compensation::Nothing);
-        let integrating: Vec<_> = ControllerKind::ALL
-            .into_iter()
-            .filter(|k| k.integrates())
-            .collect();
-        assert_eq!(integrating, [Cpid, Ibc]);
+        for (kind, compensation, integrates) in [
+            (Cngftsm, Compensation::Estimates, false),
+            (Gftsm, Compensation::Nothing, false),
+            (Cnsm, Compensation::Estimates, false),
+            (Cpid, Compensation::Estimates, true),
+            (Ibc, Compensation::Gyroscopic, true),
+        ] {
+            assert_eq!(kind.compensation(), compensation, "{kind}");
+            assert_eq!(
+                kind.uses_observer(),
+                compensation == Compensation::Estimates
+            );
+            assert_eq!(kind.integrates(), integrates, "{kind}");
+        }
     }
 }
