@@ -63,7 +63,7 @@ pub struct ControllerFmu {
 
 impl VariableTable for ControllerFmu {
     fn variables() -> &'static [Variable<Self>] {
-        &variables::VARIABLES
+        variables::VARIABLES.as_slice()
     }
 }
 

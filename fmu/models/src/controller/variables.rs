@@ -294,12 +294,18 @@ macro_rules! tail {
 
 /// Every variable of `amsim_controller`: the parameters of `head!`, every law's gains (start
 /// values the paper scenario's), then the inputs and outputs of `tail!`.
-pub static VARIABLES: LazyLock<Vec<V>> = LazyLock::new(|| {
-    let mut vars = Vec::with_capacity(HEAD_LEN + GAIN_PARAM_COUNT + TAIL_LEN);
-    vars.extend(head!());
-    vars.extend(Scenario::paper().gain_params().into_iter().map(gain));
-    vars.extend(tail!());
-    vars
+///
+/// Built on first use into a fixed array, without heap memory: an importer may load and unload
+/// the library once per instance, and a heap block owned by a static would leak on every unload.
+pub static VARIABLES: LazyLock<[V; LEN]> = LazyLock::new(|| {
+    let gains = Scenario::paper().gain_params();
+    let mut all = head!()
+        .into_iter()
+        .chain(gains.into_iter().map(gain))
+        .chain(tail!());
+    let table = std::array::from_fn(|_| all.next().expect("LEN counts every variable"));
+    debug_assert!(all.next().is_none(), "LEN counts every variable");
+    table
 });
 
 /// A law's gain as a fixed parameter kept in the parameter store (as `param!` declares one).
@@ -328,6 +334,8 @@ fn gain(p: ScenarioParam) -> V {
 
 const HEAD_LEN: usize = (&head!() as &[V]).len();
 const TAIL_LEN: usize = (&tail!() as &[V]).len();
+/// How many variables there are.
+const LEN: usize = HEAD_LEN + GAIN_PARAM_COUNT + TAIL_LEN;
 
 /// Parameters that are not scenario keys.
 pub const NON_SCENARIO: &[&str] = &["controller", "external_references"];
