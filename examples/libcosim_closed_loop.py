@@ -6,7 +6,7 @@ contact force.
 
 libcosim's fixed-step algorithm is Jacobi: all slaves step, then every connection is
 transferred. The controller therefore sees the plant state one sample (1 ms) late; the run is
-bit-identical to the in-process loop with one sample of measurement delay (see the README),
+bit-identical to the in-process loop with one sample of measurement delay (see docs/fmu.md),
 not to `amsim simulate`.
 """
 

@@ -66,7 +66,7 @@ pub struct RunCmd {
     pub watchdog_ms: Option<u64>,
     /// CPU placement: `none`, `same` (all nodes on the last CPU), `same:N`, `split`
     /// (plant alone, observer + controller on the other CPU), or a list like
-    /// `plant=0,observer=1,controller=1`. Default: `same` (the fastest here, see the README).
+    /// `plant=0,observer=1,controller=1`. Default: `same` (the fastest here, see docs/ipc.md).
     #[arg(long, default_value = "same")]
     pub pin: String,
     /// Run the nodes under SCHED_FIFO at this priority (1–99) where permitted.

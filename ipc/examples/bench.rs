@@ -1,4 +1,4 @@
-//! Benchmark of the multi-process loop, printed as Markdown tables for the README:
+//! Benchmark of the multi-process loop, printed as Markdown tables for docs/ipc.md:
 //! lockstep throughput (samples/s, and its ratio to the in-process loop) per CPU placement,
 //! and the realtime latency distribution at 1 kHz.
 //!

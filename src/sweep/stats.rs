@@ -1,7 +1,7 @@
 //! What a sweep keeps of one run: the MODEL.md §8 requirement metrics, accumulated sample by
 //! sample while the run goes (no log is kept), and the success verdict; plus percentiles.
 //!
-//! Success (documented in MODEL.md §12 and the README): the run did not
+//! Success (documented in MODEL.md §12 and docs/sweep.md): the run did not
 //! diverge, ρ = ‖r_ref − r‖ / L ≤ 0.1 throughout each of the three windows of the paper's
 //! table (approach 3–10 s with the 3-D error, tracking 10–20 s and late stable 21 s–end with
 //! the y–z error), and |F − F_d| ≤ 5 % of |F_d| at every sample of the late stable window.

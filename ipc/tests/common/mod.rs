@@ -56,7 +56,7 @@ pub fn options(mode: Mode, kind: ControllerKind, sc: Scenario, out: &Path) -> Ru
             },
             ..Timing::default_for(mode)
         },
-        // All nodes on one core (the fastest placement here, see the README); realtime runs
+        // All nodes on one core (the fastest placement here, see docs/ipc.md); realtime runs
         // under SCHED_FIFO where permitted so other engineers' builds do not starve them.
         placement: Placement {
             cpu: [Some(amsim_ipc::sched::available_cpus() - 1); 3],
