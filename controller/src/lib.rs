@@ -7,6 +7,7 @@
 //! ([`signals`]), so they can run in different processes.
 
 #![warn(missing_docs)]
+#![forbid(unsafe_code)]
 
 pub mod closed_loop;
 pub mod contact_metrics;

@@ -8,6 +8,7 @@
 //! inputs, so every runtime that calls it (in-process, FMU, IPC) produces the same bits.
 
 #![warn(missing_docs)]
+#![forbid(unsafe_code)]
 
 pub mod actuator;
 pub mod contact;

@@ -35,6 +35,8 @@ macro_rules! export_fmi2 {
                 n: usize,
                 categories: *const Fmi2String,
             ) -> Fmi2Status {
+                // SAFETY: the FMI 2.0 contract of this function (valid instance, arrays of the
+                // stated lengths, NUL-terminated strings) is the contract of its `abi` body.
                 unsafe { abi::set_debug_logging::<M>(c, on, n, categories) }
             }
 
@@ -49,6 +51,8 @@ macro_rules! export_fmi2 {
                 visible: Fmi2Boolean,
                 logging_on: Fmi2Boolean,
             ) -> Fmi2Component {
+                // SAFETY: the FMI 2.0 contract of this function (valid instance, arrays of the
+                // stated lengths, NUL-terminated strings) is the contract of its `abi` body.
                 unsafe {
                     abi::instantiate::<M>(
                         name, fmu_type, guid, resources, functions, visible, logging_on,
@@ -59,6 +63,8 @@ macro_rules! export_fmi2 {
             /// `fmi2FreeInstance`.
             #[no_mangle]
             pub unsafe extern "C" fn fmi2FreeInstance(c: Fmi2Component) {
+                // SAFETY: the FMI 2.0 contract of this function (valid instance, arrays of the
+                // stated lengths, NUL-terminated strings) is the contract of its `abi` body.
                 unsafe { abi::free_instance::<M>(c) }
             }
 
@@ -72,6 +78,8 @@ macro_rules! export_fmi2 {
                 stop_defined: Fmi2Boolean,
                 stop: Fmi2Real,
             ) -> Fmi2Status {
+                // SAFETY: the FMI 2.0 contract of this function (valid instance, arrays of the
+                // stated lengths, NUL-terminated strings) is the contract of its `abi` body.
                 unsafe {
                     abi::setup_experiment::<M>(
                         c,
@@ -87,24 +95,32 @@ macro_rules! export_fmi2 {
             /// `fmi2EnterInitializationMode`.
             #[no_mangle]
             pub unsafe extern "C" fn fmi2EnterInitializationMode(c: Fmi2Component) -> Fmi2Status {
+                // SAFETY: the FMI 2.0 contract of this function (valid instance, arrays of the
+                // stated lengths, NUL-terminated strings) is the contract of its `abi` body.
                 unsafe { abi::enter_initialization_mode::<M>(c) }
             }
 
             /// `fmi2ExitInitializationMode`.
             #[no_mangle]
             pub unsafe extern "C" fn fmi2ExitInitializationMode(c: Fmi2Component) -> Fmi2Status {
+                // SAFETY: the FMI 2.0 contract of this function (valid instance, arrays of the
+                // stated lengths, NUL-terminated strings) is the contract of its `abi` body.
                 unsafe { abi::exit_initialization_mode::<M>(c) }
             }
 
             /// `fmi2Terminate`.
             #[no_mangle]
             pub unsafe extern "C" fn fmi2Terminate(c: Fmi2Component) -> Fmi2Status {
+                // SAFETY: the FMI 2.0 contract of this function (valid instance, arrays of the
+                // stated lengths, NUL-terminated strings) is the contract of its `abi` body.
                 unsafe { abi::terminate::<M>(c) }
             }
 
             /// `fmi2Reset`.
             #[no_mangle]
             pub unsafe extern "C" fn fmi2Reset(c: Fmi2Component) -> Fmi2Status {
+                // SAFETY: the FMI 2.0 contract of this function (valid instance, arrays of the
+                // stated lengths, NUL-terminated strings) is the contract of its `abi` body.
                 unsafe { abi::reset::<M>(c) }
             }
 
@@ -116,6 +132,8 @@ macro_rules! export_fmi2 {
                 n: usize,
                 value: *mut Fmi2Real,
             ) -> Fmi2Status {
+                // SAFETY: the FMI 2.0 contract of this function (valid instance, arrays of the
+                // stated lengths, NUL-terminated strings) is the contract of its `abi` body.
                 unsafe { abi::get_real::<M>(c, vr, n, value) }
             }
 
@@ -127,6 +145,8 @@ macro_rules! export_fmi2 {
                 n: usize,
                 value: *mut Fmi2Integer,
             ) -> Fmi2Status {
+                // SAFETY: the FMI 2.0 contract of this function (valid instance, arrays of the
+                // stated lengths, NUL-terminated strings) is the contract of its `abi` body.
                 unsafe { abi::get_integer::<M>(c, vr, n, value) }
             }
 
@@ -138,6 +158,8 @@ macro_rules! export_fmi2 {
                 n: usize,
                 value: *mut Fmi2Boolean,
             ) -> Fmi2Status {
+                // SAFETY: the FMI 2.0 contract of this function (valid instance, arrays of the
+                // stated lengths, NUL-terminated strings) is the contract of its `abi` body.
                 unsafe { abi::get_boolean::<M>(c, vr, n, value) }
             }
 
@@ -149,6 +171,8 @@ macro_rules! export_fmi2 {
                 n: usize,
                 value: *mut Fmi2String,
             ) -> Fmi2Status {
+                // SAFETY: the FMI 2.0 contract of this function (valid instance, arrays of the
+                // stated lengths, NUL-terminated strings) is the contract of its `abi` body.
                 unsafe { abi::get_string::<M>(c, vr, n, value) }
             }
 
@@ -160,6 +184,8 @@ macro_rules! export_fmi2 {
                 n: usize,
                 value: *const Fmi2Real,
             ) -> Fmi2Status {
+                // SAFETY: the FMI 2.0 contract of this function (valid instance, arrays of the
+                // stated lengths, NUL-terminated strings) is the contract of its `abi` body.
                 unsafe { abi::set_real::<M>(c, vr, n, value) }
             }
 
@@ -171,6 +197,8 @@ macro_rules! export_fmi2 {
                 n: usize,
                 value: *const Fmi2Integer,
             ) -> Fmi2Status {
+                // SAFETY: the FMI 2.0 contract of this function (valid instance, arrays of the
+                // stated lengths, NUL-terminated strings) is the contract of its `abi` body.
                 unsafe { abi::set_integer::<M>(c, vr, n, value) }
             }
 
@@ -182,6 +210,8 @@ macro_rules! export_fmi2 {
                 n: usize,
                 value: *const Fmi2Boolean,
             ) -> Fmi2Status {
+                // SAFETY: the FMI 2.0 contract of this function (valid instance, arrays of the
+                // stated lengths, NUL-terminated strings) is the contract of its `abi` body.
                 unsafe { abi::set_boolean::<M>(c, vr, n, value) }
             }
 
@@ -193,6 +223,8 @@ macro_rules! export_fmi2 {
                 n: usize,
                 value: *const Fmi2String,
             ) -> Fmi2Status {
+                // SAFETY: the FMI 2.0 contract of this function (valid instance, arrays of the
+                // stated lengths, NUL-terminated strings) is the contract of its `abi` body.
                 unsafe { abi::set_string::<M>(c, vr, n, value) }
             }
 
@@ -202,6 +234,8 @@ macro_rules! export_fmi2 {
                 c: Fmi2Component,
                 state: *mut Fmi2FmuState,
             ) -> Fmi2Status {
+                // SAFETY: the FMI 2.0 contract of this function (valid instance, arrays of the
+                // stated lengths, NUL-terminated strings) is the contract of its `abi` body.
                 unsafe { abi::get_fmu_state::<M>(c, state) }
             }
 
@@ -211,6 +245,8 @@ macro_rules! export_fmi2 {
                 c: Fmi2Component,
                 state: Fmi2FmuState,
             ) -> Fmi2Status {
+                // SAFETY: the FMI 2.0 contract of this function (valid instance, arrays of the
+                // stated lengths, NUL-terminated strings) is the contract of its `abi` body.
                 unsafe { abi::set_fmu_state::<M>(c, state) }
             }
 
@@ -220,6 +256,8 @@ macro_rules! export_fmi2 {
                 c: Fmi2Component,
                 state: *mut Fmi2FmuState,
             ) -> Fmi2Status {
+                // SAFETY: the FMI 2.0 contract of this function (valid instance, arrays of the
+                // stated lengths, NUL-terminated strings) is the contract of its `abi` body.
                 unsafe { abi::free_fmu_state::<M>(c, state) }
             }
 
@@ -230,6 +268,8 @@ macro_rules! export_fmi2 {
                 state: Fmi2FmuState,
                 size: *mut usize,
             ) -> Fmi2Status {
+                // SAFETY: the FMI 2.0 contract of this function (valid instance, arrays of the
+                // stated lengths, NUL-terminated strings) is the contract of its `abi` body.
                 unsafe { abi::serialized_fmu_state_size::<M>(c, state, size) }
             }
 
@@ -241,6 +281,8 @@ macro_rules! export_fmi2 {
                 buffer: *mut Fmi2Byte,
                 size: usize,
             ) -> Fmi2Status {
+                // SAFETY: the FMI 2.0 contract of this function (valid instance, arrays of the
+                // stated lengths, NUL-terminated strings) is the contract of its `abi` body.
                 unsafe { abi::serialize_fmu_state::<M>(c, state, buffer, size) }
             }
 
@@ -252,6 +294,8 @@ macro_rules! export_fmi2 {
                 size: usize,
                 state: *mut Fmi2FmuState,
             ) -> Fmi2Status {
+                // SAFETY: the FMI 2.0 contract of this function (valid instance, arrays of the
+                // stated lengths, NUL-terminated strings) is the contract of its `abi` body.
                 unsafe { abi::deserialize_fmu_state::<M>(c, buffer, size, state) }
             }
 
@@ -266,6 +310,8 @@ macro_rules! export_fmi2 {
                 _dv_known: *const Fmi2Real,
                 _dv_unknown: *mut Fmi2Real,
             ) -> Fmi2Status {
+                // SAFETY: the FMI 2.0 contract of this function (valid instance, arrays of the
+                // stated lengths, NUL-terminated strings) is the contract of its `abi` body.
                 unsafe {
                     abi::unsupported::<M>(
                         c,
@@ -285,6 +331,8 @@ macro_rules! export_fmi2 {
                 _order: *const Fmi2Integer,
                 _value: *const Fmi2Real,
             ) -> Fmi2Status {
+                // SAFETY: the FMI 2.0 contract of this function (valid instance, arrays of the
+                // stated lengths, NUL-terminated strings) is the contract of its `abi` body.
                 unsafe {
                     abi::unsupported::<M>(
                         c,
@@ -304,6 +352,8 @@ macro_rules! export_fmi2 {
                 _order: *const Fmi2Integer,
                 _value: *mut Fmi2Real,
             ) -> Fmi2Status {
+                // SAFETY: the FMI 2.0 contract of this function (valid instance, arrays of the
+                // stated lengths, NUL-terminated strings) is the contract of its `abi` body.
                 unsafe {
                     abi::unsupported::<M>(
                         c,
@@ -322,12 +372,16 @@ macro_rules! export_fmi2 {
                 step: Fmi2Real,
                 no_set_prior: Fmi2Boolean,
             ) -> Fmi2Status {
+                // SAFETY: the FMI 2.0 contract of this function (valid instance, arrays of the
+                // stated lengths, NUL-terminated strings) is the contract of its `abi` body.
                 unsafe { abi::do_step::<M>(c, current, step, no_set_prior) }
             }
 
             /// `fmi2CancelStep`: not supported (steps are synchronous).
             #[no_mangle]
             pub unsafe extern "C" fn fmi2CancelStep(c: Fmi2Component) -> Fmi2Status {
+                // SAFETY: the FMI 2.0 contract of this function (valid instance, arrays of the
+                // stated lengths, NUL-terminated strings) is the contract of its `abi` body.
                 unsafe {
                     abi::unsupported::<M>(
                         c,
@@ -345,6 +399,8 @@ macro_rules! export_fmi2 {
                 _kind: Fmi2StatusKind,
                 _value: *mut Fmi2Status,
             ) -> Fmi2Status {
+                // SAFETY: the FMI 2.0 contract of this function (valid instance, arrays of the
+                // stated lengths, NUL-terminated strings) is the contract of its `abi` body.
                 unsafe {
                     abi::unsupported::<M>(
                         c,
@@ -362,6 +418,8 @@ macro_rules! export_fmi2 {
                 kind: Fmi2StatusKind,
                 value: *mut Fmi2Real,
             ) -> Fmi2Status {
+                // SAFETY: the FMI 2.0 contract of this function (valid instance, arrays of the
+                // stated lengths, NUL-terminated strings) is the contract of its `abi` body.
                 unsafe { abi::get_real_status::<M>(c, kind, value) }
             }
 
@@ -372,6 +430,8 @@ macro_rules! export_fmi2 {
                 _kind: Fmi2StatusKind,
                 _value: *mut Fmi2Integer,
             ) -> Fmi2Status {
+                // SAFETY: the FMI 2.0 contract of this function (valid instance, arrays of the
+                // stated lengths, NUL-terminated strings) is the contract of its `abi` body.
                 unsafe {
                     abi::unsupported::<M>(
                         c,
@@ -389,6 +449,8 @@ macro_rules! export_fmi2 {
                 kind: Fmi2StatusKind,
                 value: *mut Fmi2Boolean,
             ) -> Fmi2Status {
+                // SAFETY: the FMI 2.0 contract of this function (valid instance, arrays of the
+                // stated lengths, NUL-terminated strings) is the contract of its `abi` body.
                 unsafe { abi::get_boolean_status::<M>(c, kind, value) }
             }
 
@@ -399,6 +461,8 @@ macro_rules! export_fmi2 {
                 _kind: Fmi2StatusKind,
                 _value: *mut Fmi2String,
             ) -> Fmi2Status {
+                // SAFETY: the FMI 2.0 contract of this function (valid instance, arrays of the
+                // stated lengths, NUL-terminated strings) is the contract of its `abi` body.
                 unsafe {
                     abi::unsupported::<M>(
                         c,

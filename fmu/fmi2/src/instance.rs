@@ -3,6 +3,7 @@
 //! shared between instances, so any number may live in one process and be called from any
 //! thread (one thread at a time per instance, as FMI requires).
 
+use crate::error::ModelError;
 use crate::lifecycle::{Lifecycle, Mask};
 use crate::logger::Logger;
 use crate::model::Model;
@@ -21,6 +22,28 @@ pub enum Failure {
     /// `fmi2Error`, but nothing was changed: the instance stays in its state (unsupported
     /// functions, rejected serialized states).
     Rejected(String),
+    /// `fmi2Discard` from `fmi2DoStep`: the model diverged and kept its last finite state; the
+    /// instance enters `stepFailed` and asks the master to terminate.
+    Discard(String),
+}
+
+impl Failure {
+    /// The failure a model error causes: [`Failure::Discard`] for a divergence in
+    /// `fmi2DoStep` (`step`), [`Failure::Error`] otherwise.
+    pub fn from_model(e: &ModelError, step: bool) -> Self {
+        let text = crate::error::message(e);
+        if step && e.step_status() == Fmi2Status::Discard {
+            Self::Discard(text)
+        } else {
+            Self::Error(text)
+        }
+    }
+}
+
+impl From<ModelError> for Failure {
+    fn from(e: ModelError) -> Self {
+        Self::from_model(&e, false)
+    }
 }
 
 /// Result of an API call body.
@@ -42,6 +65,9 @@ pub struct Instance<M: Model> {
     pub start_time: f64,
     /// End time of the last successful step, s.
     pub last_successful_time: f64,
+    /// Why the slave asked to terminate (a step returned `fmi2Discard`), for
+    /// `fmi2GetBooleanStatus(fmi2Terminated)`.
+    pub terminated_because: Option<String>,
 }
 
 impl<M: Model> Instance<M> {
@@ -55,6 +81,7 @@ impl<M: Model> Instance<M> {
             strings: Vec::new(),
             start_time: 0.0,
             last_successful_time: 0.0,
+            terminated_because: None,
         }
     }
 
@@ -85,6 +112,7 @@ impl<M: Model> Instance<M> {
         self.strings.clear();
         self.start_time = 0.0;
         self.last_successful_time = 0.0;
+        self.terminated_because = None;
     }
 
     /// The variable with value reference `vr` and type `ty`.
@@ -145,7 +173,7 @@ impl<M: Model> Instance<M> {
     }
 
     /// The values of every settable variable, in table order.
-    pub fn settable_values(&mut self) -> Result<Vec<Value>, String> {
+    pub fn settable_values(&mut self) -> Result<Vec<Value>, ModelError> {
         let mut out = Vec::new();
         for (vr, var) in M::variables().iter().enumerate() {
             let vr = vr as u32;
@@ -171,7 +199,7 @@ impl<M: Model> Instance<M> {
     }
 
     /// A complete snapshot.
-    pub fn snapshot(&mut self) -> Result<Snapshot<M::State>, String> {
+    pub fn snapshot(&mut self) -> Result<Snapshot<M::State>, ModelError> {
         Ok(Snapshot {
             lifecycle: self.lifecycle,
             values: self.settable_values()?,
@@ -182,7 +210,7 @@ impl<M: Model> Instance<M> {
 
     /// Restore a snapshot (checked against the variable table first; nothing changes if it
     /// does not fit).
-    pub fn restore(&mut self, snap: &Snapshot<M::State>) -> Result<(), String> {
+    pub fn restore(&mut self, snap: &Snapshot<M::State>) -> Result<(), ModelError> {
         let settable: Vec<(u32, &Variable<M>)> = M::variables()
             .iter()
             .enumerate()
@@ -198,11 +226,13 @@ impl<M: Model> Instance<M> {
             })
             .collect();
         if settable.len() != snap.values.len() {
-            return Err(format!(
-                "FMU state holds {} variable values, this FMU has {} settable variables",
-                snap.values.len(),
-                settable.len()
-            ));
+            return Err(ModelError::State {
+                reason: format!(
+                    "it holds {} variable values, this FMU has {} settable variables",
+                    snap.values.len(),
+                    settable.len()
+                ),
+            });
         }
         for ((_, var), value) in settable.iter().zip(&snap.values) {
             let fits = matches!(
@@ -213,7 +243,9 @@ impl<M: Model> Instance<M> {
                     | (Access::String { .. }, Value::String(_))
             );
             if !fits {
-                return Err(format!("FMU state has a {value:?} for `{}`", var.name));
+                return Err(ModelError::State {
+                    reason: format!("it has a {value:?} for `{}`", var.name),
+                });
             }
         }
         let mut model = M::new();
@@ -231,6 +263,8 @@ impl<M: Model> Instance<M> {
         self.model = model;
         self.lifecycle = snap.lifecycle;
         self.last_successful_time = snap.last_successful_time;
+        self.terminated_because = (snap.lifecycle == Lifecycle::StepFailed)
+            .then(|| "restored a state saved after a step returned fmi2Discard".to_string());
         Ok(())
     }
 }

@@ -13,10 +13,14 @@
 //!   envelope tied to the GUID.
 
 #![warn(missing_docs)]
+// Every `unsafe` operation sits in its own block with a `// SAFETY:` comment stating the
+// contract it relies on.
+#![deny(unsafe_op_in_unsafe_fn, clippy::undocumented_unsafe_blocks)]
 
 pub mod abi;
 pub mod description;
 pub mod documentation;
+pub mod error;
 pub mod export;
 pub mod hash;
 pub mod instance;
@@ -29,7 +33,8 @@ pub mod store;
 pub mod types;
 pub mod variable;
 
-pub use model::{Model, StepError};
+pub use error::ModelError;
+pub use model::Model;
 pub use variable::{
     Access, Causality, Dependencies, ModelInfo, Variability, Variable, VariableTable,
 };

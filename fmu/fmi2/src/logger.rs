@@ -41,6 +41,17 @@ pub struct Logger {
 // FMI requires to be callable from whichever thread calls into the instance.
 unsafe impl Send for Logger {}
 
+/// The index in [`CATEGORIES`] of messages with `status`.
+fn category_of(status: Fmi2Status) -> usize {
+    match status {
+        Fmi2Status::Warning => 0,
+        Fmi2Status::Discard => 1,
+        Fmi2Status::Error => 2,
+        Fmi2Status::Fatal => 3,
+        Fmi2Status::Ok | Fmi2Status::Pending => LOG_CALLS,
+    }
+}
+
 fn text(s: &str) -> CString {
     CString::new(s.replace('\0', "\\0")).unwrap_or_default()
 }
@@ -95,17 +106,17 @@ impl Logger {
 
     /// Log `message` with `status` (errors always, others if their category is enabled).
     pub fn log(&self, status: Fmi2Status, message: &str) {
-        let category = match status {
-            Fmi2Status::Warning => 0,
-            Fmi2Status::Discard => 1,
-            Fmi2Status::Error => 2,
-            Fmi2Status::Fatal => 3,
-            Fmi2Status::Ok | Fmi2Status::Pending => LOG_CALLS,
-        };
+        let category = category_of(status);
         if status < Fmi2Status::Error && !self.enabled(category) {
             return;
         }
         self.emit(status, category, message);
+    }
+
+    /// Log `message` with `status` in its category whether or not that category is enabled
+    /// (for a `fmi2Discard` that ends the run: the master must learn why).
+    pub fn log_always(&self, status: Fmi2Status, message: &str) {
+        self.emit(status, category_of(status), message);
     }
 
     /// Log a call trace line (category `logCalls`, if enabled); the message is only formatted

@@ -2,22 +2,11 @@
 //! initialization and step hooks, and its dynamic state for `fmi2GetFMUstate` and
 //! serialization. Variable access goes through the [`VariableTable`].
 
+use crate::error::ModelError;
 use crate::snapshot::Snapshot;
 use crate::variable::{ModelInfo, VariableTable};
 use serde::de::DeserializeOwned;
 use serde::Serialize;
-
-/// Why a step did not complete.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum StepError {
-    /// The request itself is wrong (bad time or step size): `fmi2Error`, nothing changed.
-    #[error("{0}")]
-    Rejected(String),
-    /// The model diverged (a non-finite state or command): `fmi2Error`; the state before the
-    /// step is kept so the outputs stay the last finite values.
-    #[error("{0}")]
-    Diverged(String),
-}
 
 /// A model exported through this layer. No global state: everything lives in `Self`, one value
 /// per instance.
@@ -34,13 +23,16 @@ pub trait Model: VariableTable + Send {
 
     /// `fmi2EnterInitializationMode` with the experiment's start time: check the parameters and
     /// build the model.
-    fn enter_initialization(&mut self, start_time: f64) -> Result<(), String>;
+    fn enter_initialization(&mut self, start_time: f64) -> Result<(), ModelError>;
 
     /// `fmi2ExitInitializationMode`: rebuild if parameters changed during initialization.
-    fn exit_initialization(&mut self) -> Result<(), String>;
+    fn exit_initialization(&mut self) -> Result<(), ModelError>;
 
-    /// `fmi2DoStep` from `t` over `h` (already checked finite and `h > 0`).
-    fn do_step(&mut self, t: f64, h: f64) -> Result<(), StepError>;
+    /// `fmi2DoStep` from `t` over `h` (already checked finite and `h > 0`). A rejected request
+    /// must leave the model unchanged; a [`ModelError::Diverged`] leaves it at its last finite
+    /// state (the layer returns `fmi2Discard`, and [`Model::time`] is then the last successful
+    /// time).
+    fn do_step(&mut self, t: f64, h: f64) -> Result<(), ModelError>;
 
     /// The time the model has reached, s.
     fn time(&self) -> f64;
@@ -49,7 +41,7 @@ pub trait Model: VariableTable + Send {
     fn save(&self) -> Self::State;
 
     /// Restore a dynamic state, after the layer has restored the parameter and input values.
-    fn restore(&mut self, state: &Self::State) -> Result<(), String>;
+    fn restore(&mut self, state: &Self::State) -> Result<(), ModelError>;
 
     /// Direct slots of the hot `fmi2SetReal` of a co-simulation loop: `(first value reference,
     /// count)` of a contiguous block of Real **inputs** whose setters do nothing but store the
@@ -75,7 +67,7 @@ pub trait Model: VariableTable + Send {
 
     /// The values of [`Model::REAL_OUTPUT_BLOCK`] (exactly `count` of them), computed as the
     /// block's getters compute them.
-    fn real_output_values(&mut self) -> Result<&[f64], String> {
+    fn real_output_values(&mut self) -> Result<&[f64], ModelError> {
         Ok(&[])
     }
 
@@ -85,8 +77,10 @@ pub trait Model: VariableTable + Send {
 
     /// Convert the postcard payload of a state serialized under `LEGACY_GUIDS[which]` into a
     /// snapshot of the current interface.
-    fn upgrade(which: usize, payload: &[u8]) -> Result<Snapshot<Self::State>, String> {
+    fn upgrade(which: usize, payload: &[u8]) -> Result<Snapshot<Self::State>, ModelError> {
         let _ = payload;
-        Err(format!("no upgrade from earlier interface version {which}"))
+        Err(ModelError::State {
+            reason: format!("no upgrade from earlier interface {which}"),
+        })
     }
 }

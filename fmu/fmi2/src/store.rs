@@ -3,6 +3,7 @@
 //! are turned into a configuration only at initialization (as amsim's are) need no field per
 //! parameter.
 
+use crate::error::ModelError;
 use crate::snapshot::Value;
 use crate::variable::{Access, Causality, VariableTable};
 
@@ -81,12 +82,12 @@ impl ParamStore {
     }
 }
 
-fn missing(vr: u32) -> String {
-    format!("value reference {vr} is not a stored parameter")
+fn missing(vr: u32) -> ModelError {
+    ModelError::NotAParameter { vr }
 }
 
 /// Table accessor: a Real parameter.
-pub fn get_real<M: HasParams>(m: &mut M, vr: u32) -> Result<f64, String> {
+pub fn get_real<M: HasParams>(m: &mut M, vr: u32) -> Result<f64, ModelError> {
     match m.params().get(vr) {
         Some(Value::Real(v)) => Ok(*v),
         _ => Err(missing(vr)),
@@ -97,7 +98,7 @@ pub fn set_real<M: HasParams>(m: &mut M, vr: u32, v: f64) {
     m.params_mut().set(vr, Value::Real(v));
 }
 /// Table accessor: an Integer parameter.
-pub fn get_integer<M: HasParams>(m: &mut M, vr: u32) -> Result<i32, String> {
+pub fn get_integer<M: HasParams>(m: &mut M, vr: u32) -> Result<i32, ModelError> {
     match m.params().get(vr) {
         Some(Value::Integer(v)) => Ok(*v),
         _ => Err(missing(vr)),
@@ -108,7 +109,7 @@ pub fn set_integer<M: HasParams>(m: &mut M, vr: u32, v: i32) {
     m.params_mut().set(vr, Value::Integer(v));
 }
 /// Table accessor: a Boolean parameter.
-pub fn get_boolean<M: HasParams>(m: &mut M, vr: u32) -> Result<bool, String> {
+pub fn get_boolean<M: HasParams>(m: &mut M, vr: u32) -> Result<bool, ModelError> {
     match m.params().get(vr) {
         Some(Value::Boolean(v)) => Ok(*v),
         _ => Err(missing(vr)),
@@ -119,7 +120,7 @@ pub fn set_boolean<M: HasParams>(m: &mut M, vr: u32, v: bool) {
     m.params_mut().set(vr, Value::Boolean(v));
 }
 /// Table accessor: a String parameter.
-pub fn get_string<M: HasParams>(m: &mut M, vr: u32) -> Result<String, String> {
+pub fn get_string<M: HasParams>(m: &mut M, vr: u32) -> Result<String, ModelError> {
     match m.params().get(vr) {
         Some(Value::String(v)) => Ok(v.clone()),
         _ => Err(missing(vr)),

@@ -3,6 +3,8 @@
 //! truth). A variable's value reference is its index in the table; its 1-based
 //! `ModelVariables` index is that plus one.
 
+use crate::error::ModelError;
+
 /// FMI 2.0 `causality`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Causality {
@@ -78,7 +80,7 @@ pub enum Access<M> {
         /// Start value (parameters and inputs).
         start: f64,
         /// Reader (given the value reference).
-        get: fn(&mut M, u32) -> Result<f64, String>,
+        get: fn(&mut M, u32) -> Result<f64, ModelError>,
         /// Writer (`None`: not settable).
         set: Option<fn(&mut M, u32, f64)>,
     },
@@ -87,7 +89,7 @@ pub enum Access<M> {
         /// Start value.
         start: i32,
         /// Reader (given the value reference).
-        get: fn(&mut M, u32) -> Result<i32, String>,
+        get: fn(&mut M, u32) -> Result<i32, ModelError>,
         /// Writer.
         set: Option<fn(&mut M, u32, i32)>,
     },
@@ -96,7 +98,7 @@ pub enum Access<M> {
         /// Start value.
         start: bool,
         /// Reader (given the value reference).
-        get: fn(&mut M, u32) -> Result<bool, String>,
+        get: fn(&mut M, u32) -> Result<bool, ModelError>,
         /// Writer.
         set: Option<fn(&mut M, u32, bool)>,
     },
@@ -107,7 +109,7 @@ pub enum Access<M> {
         /// The allowed values (documented in the description; checked at initialization).
         choices: &'static [&'static str],
         /// Reader (given the value reference).
-        get: fn(&mut M, u32) -> Result<String, String>,
+        get: fn(&mut M, u32) -> Result<String, ModelError>,
         /// Writer.
         set: Option<fn(&mut M, u32, &str)>,
     },

@@ -6,13 +6,14 @@
 use amsim_fmi2::abi;
 use amsim_fmi2::types::*;
 use amsim_fmi2::{
-    Access, Causality, Dependencies, Model, ModelInfo, StepError, Variability, Variable,
+    Access, Causality, Dependencies, Model, ModelError, ModelInfo, Variability, Variable,
     VariableTable,
 };
 use std::ffi::{c_char, c_void, CStr, CString};
 use std::sync::Mutex;
 
-/// y = gain · u + n (n = steps taken); a step with u = 13 panics.
+/// y = gain · u + n (n = steps taken); a step with u = 13 panics, one with u = 7 diverges (the
+/// model stays where it was), one of another size than 0.1 is refused.
 struct Toy {
     gain: f64,
     u: f64,
@@ -85,15 +86,28 @@ impl Model for Toy {
             n: 0,
         }
     }
-    fn enter_initialization(&mut self, _: f64) -> Result<(), String> {
+    fn enter_initialization(&mut self, _: f64) -> Result<(), ModelError> {
         Ok(())
     }
-    fn exit_initialization(&mut self) -> Result<(), String> {
+    fn exit_initialization(&mut self) -> Result<(), ModelError> {
         Ok(())
     }
-    fn do_step(&mut self, _: f64, _: f64) -> Result<(), StepError> {
+    fn do_step(&mut self, _: f64, h: f64) -> Result<(), ModelError> {
         if self.u == 13.0 {
             panic!("unlucky input");
+        }
+        if h != 0.1 {
+            return Err(ModelError::StepSize {
+                got: h,
+                rule: "is not 0.1 s".to_string(),
+            });
+        }
+        if self.u == 7.0 {
+            return Err(ModelError::Diverged {
+                what: "y became infinite".to_string(),
+                t: self.time(),
+                source: None,
+            });
         }
         self.n += 1;
         Ok(())
@@ -104,7 +118,7 @@ impl Model for Toy {
     fn save(&self) -> u64 {
         self.n
     }
-    fn restore(&mut self, s: &u64) -> Result<(), String> {
+    fn restore(&mut self, s: &u64) -> Result<(), ModelError> {
         self.n = *s;
         Ok(())
     }
@@ -126,13 +140,13 @@ impl Model for Other {
     fn new() -> Self {
         Self(Toy::new())
     }
-    fn enter_initialization(&mut self, t: f64) -> Result<(), String> {
+    fn enter_initialization(&mut self, t: f64) -> Result<(), ModelError> {
         self.0.enter_initialization(t)
     }
-    fn exit_initialization(&mut self) -> Result<(), String> {
+    fn exit_initialization(&mut self) -> Result<(), ModelError> {
         Ok(())
     }
-    fn do_step(&mut self, t: f64, h: f64) -> Result<(), StepError> {
+    fn do_step(&mut self, t: f64, h: f64) -> Result<(), ModelError> {
         self.0.do_step(t, h)
     }
     fn time(&self) -> f64 {
@@ -141,7 +155,7 @@ impl Model for Other {
     fn save(&self) -> u64 {
         0
     }
-    fn restore(&mut self, _: &u64) -> Result<(), String> {
+    fn restore(&mut self, _: &u64) -> Result<(), ModelError> {
         Ok(())
     }
 }
@@ -417,4 +431,118 @@ fn a_state_of_another_model_is_refused() {
     let m = messages(&log);
     assert!(m[0].contains("not created by toy"), "{m:?}");
     assert!(m[1].contains("belongs to another FMU"), "{m:?}");
+}
+
+fn terminated(c: Fmi2Component) -> (Fmi2Status, bool) {
+    let mut v: Fmi2Boolean = 42;
+    let status = unsafe { abi::get_boolean_status::<Toy>(c, FMI2_TERMINATED, &mut v) };
+    (status, v == FMI2_TRUE)
+}
+
+fn y(c: Fmi2Component) -> (Fmi2Status, f64) {
+    let mut v = [0.0];
+    let status = unsafe { abi::get_real::<Toy>(c, [2u32].as_ptr(), 1, v.as_mut_ptr()) };
+    (status, v[0])
+}
+
+/// FMI 2.0 §4.2.3: a diverged step returns `fmi2Discard`, the slave is in `stepFailed`, says
+/// it wants to terminate and why (logged even with logging off), keeps its last good time and
+/// outputs, refuses further steps and input changes, and accepts `fmi2Terminate`,
+/// `fmi2Reset` and a state saved before the failure.
+#[test]
+fn a_diverged_step_discards_and_asks_to_terminate() {
+    let log = Log::default();
+    let c = new_toy(&log, "toy-guid-1", false);
+    let u = [1u32];
+    unsafe {
+        abi::enter_initialization_mode::<Toy>(c);
+        abi::exit_initialization_mode::<Toy>(c);
+        assert_eq!(abi::do_step::<Toy>(c, 0.0, 0.1, 1), Fmi2Status::Ok);
+        assert_eq!(terminated(c), (Fmi2Status::Ok, false));
+        let mut good: Fmi2FmuState = std::ptr::null_mut();
+        assert_eq!(abi::get_fmu_state::<Toy>(c, &mut good), Fmi2Status::Ok);
+        assert_eq!(
+            abi::set_real::<Toy>(c, u.as_ptr(), 1, [7.0].as_ptr()),
+            Fmi2Status::Ok
+        );
+        assert_eq!(abi::do_step::<Toy>(c, 0.1, 0.1, 1), Fmi2Status::Discard);
+        assert_eq!(terminated(c), (Fmi2Status::Ok, true));
+        // Outputs and the last successful time are those before the failed step.
+        assert_eq!(y(c), (Fmi2Status::Ok, 2.0 * 7.0 + 1.0));
+        let mut t = -1.0;
+        assert_eq!(
+            abi::get_real_status::<Toy>(c, FMI2_LAST_SUCCESSFUL_TIME, &mut t),
+            Fmi2Status::Ok
+        );
+        assert_eq!(t, 0.1);
+        // No further step, no new inputs; the refusals keep the state stepFailed.
+        assert_eq!(abi::do_step::<Toy>(c, 0.1, 0.1, 1), Fmi2Status::Error);
+        assert_eq!(
+            abi::set_real::<Toy>(c, u.as_ptr(), 1, [1.0].as_ptr()),
+            Fmi2Status::Error
+        );
+        assert_eq!(terminated(c), (Fmi2Status::Ok, true));
+        // Rolling back to the state saved before the failure makes the slave steppable again.
+        let mut failed: Fmi2FmuState = std::ptr::null_mut();
+        assert_eq!(abi::get_fmu_state::<Toy>(c, &mut failed), Fmi2Status::Ok);
+        assert_eq!(abi::set_fmu_state::<Toy>(c, good), Fmi2Status::Ok);
+        assert_eq!(terminated(c), (Fmi2Status::Ok, false));
+        assert_eq!(abi::do_step::<Toy>(c, 0.1, 0.1, 1), Fmi2Status::Ok);
+        // A state saved in stepFailed brings the failure back; terminate is allowed there and
+        // the answer stays true afterwards; reset clears it.
+        assert_eq!(abi::set_fmu_state::<Toy>(c, failed), Fmi2Status::Ok);
+        assert_eq!(terminated(c), (Fmi2Status::Ok, true));
+        assert_eq!(abi::do_step::<Toy>(c, 0.1, 0.1, 1), Fmi2Status::Error);
+        assert_eq!(abi::terminate::<Toy>(c), Fmi2Status::Ok);
+        assert_eq!(terminated(c), (Fmi2Status::Ok, true));
+        assert_eq!(abi::reset::<Toy>(c), Fmi2Status::Ok);
+        abi::enter_initialization_mode::<Toy>(c);
+        abi::exit_initialization_mode::<Toy>(c);
+        assert_eq!(terminated(c), (Fmi2Status::Ok, false));
+        assert_eq!(abi::do_step::<Toy>(c, 0.0, 0.1, 1), Fmi2Status::Ok);
+        abi::free_fmu_state::<Toy>(c, &mut good);
+        abi::free_fmu_state::<Toy>(c, &mut failed);
+        abi::free_instance::<Toy>(c);
+    }
+    let all = log.lock().unwrap().clone();
+    let discards: Vec<_> = all.iter().filter(|m| m.0 == Fmi2Status::Discard).collect();
+    assert_eq!(discards.len(), 1, "{all:?}");
+    assert_eq!(discards[0].1, "logStatusDiscard");
+    assert!(
+        discards[0]
+            .2
+            .starts_with("fmi2DoStep: y became infinite; the state is kept at t = 0.1 s")
+            && discards[0].2.contains("asks to terminate"),
+        "{}",
+        discards[0].2
+    );
+    assert!(
+        all.iter()
+            .any(|m| m.2.contains("fmi2DoStep: not allowed in state stepFailed")),
+        "{all:?}"
+    );
+}
+
+/// A rejected step request (a step size the model does not take) is `fmi2Error`, not a
+/// discard: the instance is in the error state and does not ask to terminate.
+#[test]
+fn a_rejected_step_request_is_an_error_not_a_discard() {
+    let log = Log::default();
+    let c = new_toy(&log, "toy-guid-1", false);
+    unsafe {
+        abi::enter_initialization_mode::<Toy>(c);
+        abi::exit_initialization_mode::<Toy>(c);
+        assert_eq!(abi::do_step::<Toy>(c, 0.0, 0.25, 1), Fmi2Status::Error);
+        // In the error state the status functions are not available (FMI 2.0 table).
+        assert_eq!(terminated(c).0, Fmi2Status::Error);
+        assert_eq!(abi::do_step::<Toy>(c, 0.0, 0.1, 1), Fmi2Status::Error);
+        assert_eq!(abi::reset::<Toy>(c), Fmi2Status::Ok);
+        abi::free_instance::<Toy>(c);
+    }
+    let m = messages(&log);
+    assert!(
+        m[0].contains("fmi2DoStep: communicationStepSize 0.25 s is not 0.1 s"),
+        "{m:?}"
+    );
+    assert!(m[1].contains("not allowed in state error"), "{m:?}");
 }

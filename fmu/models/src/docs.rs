@@ -23,9 +23,11 @@ bit for bit; a Jacobi master (libcosim's fixed-step algorithm) gives one sample 
 measurement delay.</p>
 <h2>Errors</h2>
 <p>Unknown value references, wrong types, non-finite inputs, parameters out of range, a step
-that is not h or not at the controller's time, and a diverging command return
+that is not h or not at the controller's time, and reading a non-finite command return
 <code>fmi2Error</code> with a logged message naming the variable; the instance is then in the
-error state until <code>fmi2Reset</code> or <code>fmi2SetFMUstate</code>.</p>"#;
+error state until <code>fmi2Reset</code> or <code>fmi2SetFMUstate</code>. A step whose command
+is non-finite returns <code>fmi2Discard</code>: the sample is not committed,
+<code>fmi2GetBooleanStatus(fmi2Terminated)</code> is true and the logged message says why.</p>"#;
 
 /// Introduction of `amsim_plant.fmu`.
 pub const PLANT_INTRO: &str = r#"<h2>What it is</h2>
@@ -40,5 +42,8 @@ paper reports it, <code>Fx_thrust</code> the physical horizontal thrust (direct 
 U1).</p>
 <h2>Stepping</h2>
 <p>A communication step must be a whole number of periods h (inputs held over it). A step whose
-state becomes non-finite returns <code>fmi2Error</code>, and the outputs stay at the last finite
-state.</p>"#;
+state becomes non-finite returns <code>fmi2Discard</code> (FMI 2.0 §4.2.3): the outputs stay at
+the last finite period, <code>fmi2GetRealStatus(fmi2LastSuccessfulTime)</code> is its time,
+<code>fmi2GetBooleanStatus(fmi2Terminated)</code> is true and the logged message says why; only
+<code>fmi2Terminate</code>, <code>fmi2Reset</code>, getters and <code>fmi2SetFMUstate</code>
+remain.</p>"#;

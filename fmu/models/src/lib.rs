@@ -10,6 +10,7 @@
 //! `fmu/controller` and `fmu/plant` only export these types.
 
 #![warn(missing_docs)]
+#![forbid(unsafe_code)]
 
 pub mod controller;
 pub mod docs;

@@ -3,10 +3,12 @@
 //! scenario, so the scenario's own validation (ranges, odd exponents, enum names) checks it and
 //! its error names the parameter.
 
+use amsim_controller::scenario::ScenarioError;
 use amsim_controller::Scenario;
 use amsim_fmi2::snapshot::Value;
 use amsim_fmi2::store::HasParams;
 use amsim_fmi2::variable::{format_real, Access, Causality};
+use amsim_fmi2::ModelError;
 
 /// The value as a TOML value literal.
 pub fn toml_literal(v: &Value) -> String {
@@ -53,7 +55,7 @@ pub fn scenario<M: HasParams>(
     source: &str,
     is_key: impl Fn(&str) -> bool,
     all: bool,
-) -> Result<Scenario, String> {
+) -> Result<Scenario, ModelError> {
     let mut ov = overrides(m, &is_key, all);
     let h = ov
         .iter()
@@ -61,7 +63,15 @@ pub fn scenario<M: HasParams>(
         .map(str::to_string)
         .unwrap_or_else(|| format_real(Scenario::paper().simulation.h));
     ov.push(format!("simulation.duration={h}"));
-    Scenario::parse("", source, &ov).map_err(|e| e.to_string().replacen("--set ", "parameter ", 1))
+    Scenario::parse("", source, &ov).map_err(|e| match e {
+        ScenarioError::Override { arg, message } => ModelError::Parameter {
+            name: arg,
+            reason: message,
+        },
+        other => ModelError::Configuration {
+            source: Box::new(other),
+        },
+    })
 }
 
 /// Value of the String parameter called `name`.

@@ -133,3 +133,47 @@ fn libcosim_runs_the_pair_with_exactly_one_sample_of_delay() {
         "{out}"
     );
 }
+
+/// fmpy's own master (`simulate_fmu`, default settings) on a diverging plant: the step returns
+/// fmi2Discard, fmpy asks fmi2Terminated, records the outputs at the last successful time and
+/// stops instead of raising. That time and the state there are the in-process plant's last
+/// finite period under the same constant command.
+#[test]
+fn fmpy_stops_a_diverging_plant_at_its_last_successful_time() {
+    let script = repo_root().join("fmu/models/tests/py/fmpy_discard.py");
+    let out = run(Process::new(python()).arg(script).arg(fmu("amsim_plant")));
+    let value = |prefix: &str| -> &str {
+        out.lines()
+            .find_map(|l| l.strip_prefix(prefix))
+            .unwrap_or_else(|| panic!("no {prefix:?} in {out}"))
+    };
+    let t: f64 = value("stopped at t = ")
+        .split_whitespace()
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    let state: Vec<f64> = value("state ")
+        .split_whitespace()
+        .map(|kv| kv.split_once('=').unwrap().1.parse().unwrap())
+        .collect();
+
+    let paper = Scenario::paper().to_toml();
+    let sc = Scenario::parse(&paper, "paper", &["plant.ix=1e-6".to_string()]).unwrap();
+    let mut plant = PlantStack::new(&sc);
+    let cmd = Command {
+        u: [17.64, 0.1, 0.0, 0.0],
+        virt: [0.0; 3],
+    };
+    let mut k = 0;
+    let mut last_finite = *plant.plant.state();
+    while plant.advance(k, &cmd).is_ok() {
+        last_finite = *plant.plant.state();
+        k += 1;
+        assert!(k < 1000, "the in-process plant did not diverge");
+    }
+    assert_eq!(t, plant.time(k), "{out}");
+    let want: Vec<u64> = last_finite.0.iter().map(|v| v.to_bits()).collect();
+    let got: Vec<u64> = state.iter().map(|v| v.to_bits()).collect();
+    assert_eq!(got, want, "{out}");
+}

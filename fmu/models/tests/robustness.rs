@@ -6,6 +6,7 @@
 mod support;
 
 use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
+use fmi::fmi2::Fmi2Error;
 use fmi::traits::FmiImport;
 use std::ffi::CString;
 use std::sync::{Mutex, OnceLock};
@@ -304,8 +305,12 @@ fn unsupported_functions_log_and_leave_the_instance_alone() {
     );
 }
 
+/// FMI 2.0 §4.2.3 through the real library: a diverging plant step returns `fmi2Discard`,
+/// keeps its last finite state (outputs finite, last successful time = the time of that
+/// state), says through `fmi2GetBooleanStatus(fmi2Terminated)` that it wants to stop and logs
+/// why; further steps are refused and `fmi2Terminate` is accepted.
 #[test]
-fn a_diverging_plant_returns_error_and_keeps_finite_outputs() {
+fn a_diverging_plant_discards_the_step_and_asks_to_terminate() {
     let _g = lock();
     let plant = Fmu::load("amsim_plant");
     let ctl = Fmu::load("amsim_controller");
@@ -324,10 +329,15 @@ fn a_diverging_plant_returns_error_and_keeps_finite_outputs() {
                 "non-finite output at {}",
                 row.t
             );
+            assert!(!CoSimulation::terminated(&mut lp.plant).unwrap());
             let t = lp.k as f64 * lp.h;
-            if CoSimulation::do_step(&lp.plant, t, lp.h, true).is_err() {
-                failed_at = Some(lp.k);
-                break;
+            match CoSimulation::do_step(&lp.plant, t, lp.h, true) {
+                Ok(_) => {}
+                Err(Fmi2Error::Discard) => {
+                    failed_at = Some(lp.k);
+                    break;
+                }
+                Err(e) => panic!("the diverging step returned {e:?}, not fmi2Discard"),
             }
             CoSimulation::do_step(&lp.ctl, t, lp.h, true).unwrap();
             lp.k += 1;
@@ -335,8 +345,21 @@ fn a_diverging_plant_returns_error_and_keeps_finite_outputs() {
     });
     let k = failed_at.expect("the plant never reported the divergence");
     assert!(
-        has(&msgs, &["the plant diverged", "non-finite"]),
+        has(
+            &msgs,
+            &[
+                "fmi2DoStep",
+                "the plant diverged",
+                "non-finite",
+                "asks to terminate"
+            ]
+        ),
         "{msgs:?}"
+    );
+    assert!(CoSimulation::terminated(&mut lp.plant).unwrap());
+    assert_eq!(
+        CoSimulation::last_successful_time(&mut lp.plant).unwrap(),
+        k as f64 * lp.h
     );
     // The state stayed at the last finite one and further steps are refused.
     let mut x = [0.0; 12];
@@ -345,5 +368,55 @@ fn a_diverging_plant_returns_error_and_keeps_finite_outputs() {
         x.iter().all(|v| v.is_finite()),
         "{x:?} after divergence at sample {k}"
     );
-    assert!(CoSimulation::do_step(&lp.plant, k as f64 * lp.h, lp.h, true).is_err());
+    let msgs = logged(|| {
+        assert!(matches!(
+            CoSimulation::do_step(&lp.plant, k as f64 * lp.h, lp.h, true),
+            Err(Fmi2Error::Error)
+        ))
+    });
+    assert!(has(&msgs, &["not allowed in state stepFailed"]), "{msgs:?}");
+    Common::terminate(&mut lp.plant).expect("fmi2Terminate after fmi2Discard");
+}
+
+/// A diverging plant step of several periods keeps the last finite period: its last successful
+/// time lies inside the communication step, and it and the state there are those of the same
+/// run stepped one period at a time.
+#[test]
+fn a_long_diverging_step_keeps_the_last_finite_period() {
+    let _g = lock();
+    let plant = Fmu::load("amsim_plant");
+    let u = plant.vrs(&["U1", "U2", "U3", "U4"]);
+    let start = || {
+        let mut p = plant.import.instantiate_cs("p", false, true).unwrap();
+        // A tiny roll inertia and a roll torque: roll runs away within a fraction of a second.
+        Common::set_real(&mut p, &[plant.vr["plant.ix"]], &[1e-6]).unwrap();
+        init(&mut p);
+        Common::set_real(&mut p, &u, &[17.64, 0.1, 0.0, 0.0]).unwrap();
+        p
+    };
+    let state = |p: &mut InstanceCS| {
+        let mut x = [0.0; 12];
+        Common::get_real(p, &plant.vrs(&support::STATE), &mut x).unwrap();
+        x
+    };
+    let mut long = start();
+    assert!(matches!(
+        CoSimulation::do_step(&long, 0.0, 1.0, true),
+        Err(Fmi2Error::Discard)
+    ));
+    let t = CoSimulation::last_successful_time(&mut long).unwrap();
+    assert!(t > 0.0 && t < 1.0, "last successful time {t}");
+    let x = state(&mut long);
+    assert!(x.iter().all(|v| v.is_finite()), "{x:?}");
+
+    let mut short = start();
+    let h = 0.001;
+    let mut k = 0u32;
+    while CoSimulation::do_step(&short, f64::from(k) * h, h, true).is_ok() {
+        k += 1;
+        assert!(k < 1000, "the one-period run never diverged");
+    }
+    assert_eq!(CoSimulation::last_successful_time(&mut short).unwrap(), t);
+    let y = state(&mut short);
+    assert_eq!(x.map(f64::to_bits), y.map(f64::to_bits));
 }

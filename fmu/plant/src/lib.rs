@@ -3,6 +3,7 @@
 //! `cargo xtask fmu`.
 
 #![warn(missing_docs)]
+#![deny(unsafe_op_in_unsafe_fn)]
 
 use amsim_fmu_models::PlantFmu;
 

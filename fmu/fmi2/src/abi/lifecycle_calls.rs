@@ -1,7 +1,7 @@
 //! Instantiation, logging set-up and the life-cycle transitions (`fmi2Instantiate` …
 //! `fmi2Reset`).
 
-use super::{guard, opt_str};
+use super::{guard, opt_str, slice_in};
 use crate::instance::{Failure, Instance};
 use crate::lifecycle::{self as lc, Lifecycle};
 use crate::logger::Logger;
@@ -24,21 +24,21 @@ pub unsafe fn instantiate<M: Model>(
     _visible: Fmi2Boolean,
     logging_on: Fmi2Boolean,
 ) -> Fmi2Component {
+    // SAFETY: by the contract each string is NULL or NUL-terminated, valid for this call.
+    let (name, guid, location) = unsafe {
+        (
+            opt_str(instance_name),
+            opt_str(guid),
+            opt_str(resource_location),
+        )
+    };
+    // SAFETY: by the contract `functions` is NULL or points to a valid
+    // `fmi2CallbackFunctions`; it is copied, not kept.
+    let functions = unsafe { functions.as_ref() }.copied();
     let result = catch_unwind(AssertUnwindSafe(|| {
-        // SAFETY: see the contract.
-        let (name, guid, location) = unsafe {
-            (
-                opt_str(instance_name),
-                opt_str(guid),
-                opt_str(resource_location),
-            )
-        };
-        let (callback, env) = if functions.is_null() {
-            (None, std::ptr::null_mut())
-        } else {
-            // SAFETY: non-NULL, valid by contract.
-            let f = unsafe { *functions };
-            (f.logger, f.component_environment)
+        let (callback, env) = match functions {
+            None => (None, std::ptr::null_mut()),
+            Some(f) => (f.logger, f.component_environment),
         };
         let logger = Logger::new(
             callback,
@@ -85,52 +85,49 @@ pub unsafe fn free_instance<M: Model>(c: Fmi2Component) {
     if c.is_null() {
         return;
     }
-    let _ = catch_unwind(AssertUnwindSafe(|| {
-        // SAFETY: see the contract; ownership returns to Rust here.
-        drop(unsafe { Box::from_raw(c as *mut Instance<M>) });
-    }));
+    // SAFETY: non-NULL, so by the contract the `Box<Instance<M>>` leaked by `instantiate`,
+    // not yet freed; ownership returns to Rust here and the importer no longer uses `c`.
+    let instance = unsafe { Box::from_raw(c as *mut Instance<M>) };
+    let _ = catch_unwind(AssertUnwindSafe(|| drop(instance)));
 }
 
 /// `fmi2SetDebugLogging`.
 ///
 /// # Safety
-/// `categories` must hold `n` NUL-terminated strings (or be NULL with `n == 0`).
+/// `categories` must hold `n` pointers to NUL-terminated strings (or be NULL with
+/// `n == 0`); `c` as for [`guard`].
 pub unsafe fn set_debug_logging<M: Model>(
     c: Fmi2Component,
     logging_on: Fmi2Boolean,
     n: usize,
     categories: *const Fmi2String,
 ) -> Fmi2Status {
-    // SAFETY: forwarded contract.
-    unsafe {
-        guard::<M>(c, "fmi2SetDebugLogging", lc::SET_DEBUG_LOGGING, |inst| {
-            let mut names = Vec::with_capacity(n);
-            if n > 0 {
-                if categories.is_null() {
-                    return Err(Failure::Rejected(format!(
-                        "{n} categories but a NULL array"
-                    )));
-                }
-                for &p in std::slice::from_raw_parts(categories, n) {
-                    names
-                        .push(opt_str(p).ok_or_else(|| {
-                            Failure::Rejected("a NULL category name".to_string())
-                        })?);
-                }
-            }
-            let unknown = inst
-                .logger
-                .set_debug_logging(logging_on != FMI2_FALSE, &names);
-            if unknown.is_empty() {
-                Ok(Fmi2Status::Ok)
-            } else {
-                Err(Failure::Rejected(format!(
-                    "unknown log categories {unknown:?}; this FMU has {:?}",
-                    crate::logger::CATEGORIES.map(|c| c.0)
-                )))
-            }
-        })
-    }
+    // SAFETY: by the contract `categories` is NULL or holds `n` string pointers.
+    let pointers = unsafe { slice_in(categories, n) };
+    // SAFETY: by the contract every pointer of the array is a NUL-terminated string (or NULL,
+    // refused below).
+    let names: Option<Vec<Option<String>>> =
+        pointers.map(|ps| ps.iter().map(|&p| unsafe { opt_str(p) }).collect());
+    let body = |inst: &mut Instance<M>| {
+        let names = names
+            .ok_or_else(|| Failure::Rejected(format!("{n} categories but a NULL array")))?
+            .into_iter()
+            .collect::<Option<Vec<String>>>()
+            .ok_or_else(|| Failure::Rejected("a NULL category name".to_string()))?;
+        let unknown = inst
+            .logger
+            .set_debug_logging(logging_on != FMI2_FALSE, &names);
+        if unknown.is_empty() {
+            Ok(Fmi2Status::Ok)
+        } else {
+            Err(Failure::Rejected(format!(
+                "unknown log categories {unknown:?}; this FMU has {:?}",
+                crate::logger::CATEGORIES.map(|c| c.0)
+            )))
+        }
+    };
+    // SAFETY: `c` is passed on under this function's own contract, which is `guard`'s.
+    unsafe { guard::<M>(c, "fmi2SetDebugLogging", lc::SET_DEBUG_LOGGING, body) }
 }
 
 /// `fmi2SetupExperiment`.
@@ -145,23 +142,22 @@ pub unsafe fn setup_experiment<M: Model>(
     stop_time_defined: Fmi2Boolean,
     stop_time: f64,
 ) -> Fmi2Status {
-    // SAFETY: forwarded contract.
-    unsafe {
-        guard::<M>(c, "fmi2SetupExperiment", lc::SETUP_EXPERIMENT, |inst| {
-            if !start_time.is_finite() {
-                return Err(Failure::Error(format!(
-                    "startTime {start_time} is not finite"
-                )));
-            }
-            if stop_time_defined != FMI2_FALSE && (stop_time.is_nan() || stop_time < start_time) {
-                return Err(Failure::Error(format!(
-                    "stopTime {stop_time} is before startTime {start_time}"
-                )));
-            }
-            inst.start_time = start_time;
-            Ok(Fmi2Status::Ok)
-        })
-    }
+    let body = |inst: &mut Instance<M>| {
+        if !start_time.is_finite() {
+            return Err(Failure::Error(format!(
+                "startTime {start_time} is not finite"
+            )));
+        }
+        if stop_time_defined != FMI2_FALSE && (stop_time.is_nan() || stop_time < start_time) {
+            return Err(Failure::Error(format!(
+                "stopTime {stop_time} is before startTime {start_time}"
+            )));
+        }
+        inst.start_time = start_time;
+        Ok(Fmi2Status::Ok)
+    };
+    // SAFETY: `c` is passed on under this function's own contract, which is `guard`'s.
+    unsafe { guard::<M>(c, "fmi2SetupExperiment", lc::SETUP_EXPERIMENT, body) }
 }
 
 /// `fmi2EnterInitializationMode`.
@@ -169,22 +165,15 @@ pub unsafe fn setup_experiment<M: Model>(
 /// # Safety
 /// `c` as for [`guard`].
 pub unsafe fn enter_initialization_mode<M: Model>(c: Fmi2Component) -> Fmi2Status {
-    // SAFETY: forwarded contract.
-    unsafe {
-        guard::<M>(
-            c,
-            "fmi2EnterInitializationMode",
-            lc::ENTER_INITIALIZATION_MODE,
-            |inst| {
-                inst.model
-                    .enter_initialization(inst.start_time)
-                    .map_err(Failure::Error)?;
-                inst.lifecycle = Lifecycle::InitializationMode;
-                inst.last_successful_time = inst.start_time;
-                Ok(Fmi2Status::Ok)
-            },
-        )
-    }
+    let body = |inst: &mut Instance<M>| {
+        inst.model.enter_initialization(inst.start_time)?;
+        inst.lifecycle = Lifecycle::InitializationMode;
+        inst.last_successful_time = inst.start_time;
+        Ok(Fmi2Status::Ok)
+    };
+    let (name, mask) = ("fmi2EnterInitializationMode", lc::ENTER_INITIALIZATION_MODE);
+    // SAFETY: `c` is passed on under this function's own contract, which is `guard`'s.
+    unsafe { guard::<M>(c, name, mask, body) }
 }
 
 /// `fmi2ExitInitializationMode`.
@@ -192,34 +181,28 @@ pub unsafe fn enter_initialization_mode<M: Model>(c: Fmi2Component) -> Fmi2Statu
 /// # Safety
 /// `c` as for [`guard`].
 pub unsafe fn exit_initialization_mode<M: Model>(c: Fmi2Component) -> Fmi2Status {
-    // SAFETY: forwarded contract.
-    unsafe {
-        guard::<M>(
-            c,
-            "fmi2ExitInitializationMode",
-            lc::EXIT_INITIALIZATION_MODE,
-            |inst| {
-                inst.model.exit_initialization().map_err(Failure::Error)?;
-                inst.lifecycle = Lifecycle::StepComplete;
-                inst.last_successful_time = inst.model.time();
-                Ok(Fmi2Status::Ok)
-            },
-        )
-    }
+    let body = |inst: &mut Instance<M>| {
+        inst.model.exit_initialization()?;
+        inst.lifecycle = Lifecycle::StepComplete;
+        inst.last_successful_time = inst.model.time();
+        Ok(Fmi2Status::Ok)
+    };
+    let (name, mask) = ("fmi2ExitInitializationMode", lc::EXIT_INITIALIZATION_MODE);
+    // SAFETY: `c` is passed on under this function's own contract, which is `guard`'s.
+    unsafe { guard::<M>(c, name, mask, body) }
 }
 
-/// `fmi2Terminate`.
+/// `fmi2Terminate` (from `stepComplete`, or from `stepFailed` after a `fmi2Discard`).
 ///
 /// # Safety
 /// `c` as for [`guard`].
 pub unsafe fn terminate<M: Model>(c: Fmi2Component) -> Fmi2Status {
-    // SAFETY: forwarded contract.
-    unsafe {
-        guard::<M>(c, "fmi2Terminate", lc::TERMINATE, |inst| {
-            inst.lifecycle = Lifecycle::Terminated;
-            Ok(Fmi2Status::Ok)
-        })
-    }
+    let body = |inst: &mut Instance<M>| {
+        inst.lifecycle = Lifecycle::Terminated;
+        Ok(Fmi2Status::Ok)
+    };
+    // SAFETY: `c` is passed on under this function's own contract, which is `guard`'s.
+    unsafe { guard::<M>(c, "fmi2Terminate", lc::TERMINATE, body) }
 }
 
 /// `fmi2Reset`.
@@ -227,11 +210,10 @@ pub unsafe fn terminate<M: Model>(c: Fmi2Component) -> Fmi2Status {
 /// # Safety
 /// `c` as for [`guard`].
 pub unsafe fn reset<M: Model>(c: Fmi2Component) -> Fmi2Status {
-    // SAFETY: forwarded contract.
-    unsafe {
-        guard::<M>(c, "fmi2Reset", lc::RESET, |inst| {
-            inst.reset();
-            Ok(Fmi2Status::Ok)
-        })
-    }
+    let body = |inst: &mut Instance<M>| {
+        inst.reset();
+        Ok(Fmi2Status::Ok)
+    };
+    // SAFETY: `c` is passed on under this function's own contract, which is `guard`'s.
+    unsafe { guard::<M>(c, "fmi2Reset", lc::RESET, body) }
 }

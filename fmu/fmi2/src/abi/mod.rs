@@ -18,6 +18,7 @@ use crate::lifecycle::{Lifecycle, Mask};
 use crate::model::Model;
 use crate::types::*;
 use std::ffi::{c_char, CStr};
+use std::mem::MaybeUninit;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 fn panic_message(p: &(dyn std::any::Any + Send)) -> String {
@@ -33,7 +34,8 @@ fn panic_message(p: &(dyn std::any::Any + Send)) -> String {
 /// Run `body` on the instance behind `c` if `function` may be called in its current state.
 ///
 /// # Safety
-/// `c` must be NULL or a pointer returned by [`instantiate`] for the same `M`, not yet freed.
+/// `c` must be NULL or a pointer returned by [`instantiate`] for the same `M`, not yet freed,
+/// and not used by another thread during the call (FMI allows one call per instance at a time).
 pub unsafe fn guard<M: Model>(
     c: Fmi2Component,
     function: &'static str,
@@ -43,16 +45,14 @@ pub unsafe fn guard<M: Model>(
     if c.is_null() {
         return Fmi2Status::Error;
     }
-    let ptr = c as *mut Instance<M>;
+    // SAFETY: `c` is non-NULL, so by the contract it is the `Box<Instance<M>>` that
+    // `instantiate` leaked, still alive, and nothing else references it during this call.
+    let inst = unsafe { &mut *(c as *mut Instance<M>) };
     let result = catch_unwind(AssertUnwindSafe(|| {
-        // SAFETY: see the function's contract.
-        let inst = unsafe { &mut *ptr };
         inst.check_state(allowed)?;
         inst.logger.call(|| function.to_string());
         body(inst)
     }));
-    // SAFETY: as above; the borrow inside the closure has ended.
-    let inst = unsafe { &mut *ptr };
     match result {
         Ok(Ok(status)) => status,
         Ok(Err(Failure::Rejected(msg))) => {
@@ -68,6 +68,15 @@ pub unsafe fn guard<M: Model>(
             }
             Fmi2Status::Error
         }
+        Ok(Err(Failure::Discard(msg))) => {
+            // The master learns why the slave wants to stop from this message: logged even
+            // with logging off, like errors.
+            let msg = format!("{function}: {msg}; the slave asks to terminate");
+            inst.logger.log_always(Fmi2Status::Discard, &msg);
+            inst.lifecycle = Lifecycle::StepFailed;
+            inst.terminated_because = Some(msg);
+            Fmi2Status::Discard
+        }
         Err(p) => {
             inst.lifecycle = Lifecycle::Fatal;
             let msg = format!("{function}: internal error (panic): {}", panic_message(&*p));
@@ -79,15 +88,51 @@ pub unsafe fn guard<M: Model>(
     }
 }
 
-/// A possibly NULL C string as `&str` (invalid UTF-8 is replaced).
+/// A possibly NULL C string as an owned `String` (invalid UTF-8 is replaced).
 ///
 /// # Safety
-/// `s` must be NULL or a NUL-terminated string.
+/// `s` must be NULL or point to a NUL-terminated string that stays valid during the call.
 pub(crate) unsafe fn opt_str(s: *const c_char) -> Option<String> {
     if s.is_null() {
-        None
-    } else {
-        // SAFETY: see the contract.
-        Some(unsafe { CStr::from_ptr(s) }.to_string_lossy().into_owned())
+        return None;
     }
+    // SAFETY: non-NULL, so by the contract a valid NUL-terminated string.
+    let text = unsafe { CStr::from_ptr(s) };
+    Some(text.to_string_lossy().into_owned())
+}
+
+/// The `n` elements behind `p` as a slice (empty for `n == 0`, whatever `p` is); `None` if
+/// `p` is NULL while `n > 0`.
+///
+/// # Safety
+/// If `n > 0` and `p` is not NULL, `p` must point to `n` initialised, properly aligned `T`s
+/// that nothing mutates while the slice lives.
+pub(crate) unsafe fn slice_in<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
+    if n == 0 {
+        return Some(&[]);
+    }
+    if p.is_null() {
+        return None;
+    }
+    // SAFETY: non-NULL with `n > 0`: by the contract `n` valid, aligned elements.
+    Some(unsafe { std::slice::from_raw_parts(p, n) })
+}
+
+/// The `n` output slots behind `p` (empty for `n == 0`); `None` if `p` is NULL while
+/// `n > 0`. The slots may be uninitialised C memory: they are only written, through
+/// [`MaybeUninit::write`].
+///
+/// # Safety
+/// If `n > 0` and `p` is not NULL, `p` must point to `n` writable, properly aligned `T`s that
+/// nothing else accesses while the slice lives.
+pub(crate) unsafe fn slice_out<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [MaybeUninit<T>]> {
+    if n == 0 {
+        return Some(&mut []);
+    }
+    if p.is_null() {
+        return None;
+    }
+    // SAFETY: non-NULL with `n > 0`: by the contract `n` writable, aligned, unaliased slots;
+    // `MaybeUninit<T>` has the layout of `T` and makes no claim about their contents.
+    Some(unsafe { std::slice::from_raw_parts_mut(p.cast::<MaybeUninit<T>>(), n) })
 }

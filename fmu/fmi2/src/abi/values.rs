@@ -1,33 +1,29 @@
 //! `fmi2Get*` / `fmi2Set*`: value references checked against the variable table (existence,
 //! type, causality, life-cycle state, finiteness) before anything is stored.
 
-use super::{guard, opt_str};
+use super::{guard, opt_str, slice_in, slice_out};
+use crate::error::ModelError;
 use crate::instance::{Failure, Instance};
 use crate::lifecycle as lc;
 use crate::model::Model;
 use crate::types::*;
 use crate::variable::{Access, VarType, Variable};
 use std::ffi::CString;
+use std::mem::MaybeUninit;
 
-/// Check the array arguments of a get/set call and return them as slices.
-///
-/// # Safety
-/// Non-NULL pointers must point to `n` elements.
-unsafe fn arrays<'a, T>(
-    vr: *const Fmi2ValueReference,
+/// The value references and value slots of a get/set call of `n` values, or the error for
+/// NULL arrays.
+fn arrays<V>(
     n: usize,
-    values: *const T,
-) -> Result<(&'a [Fmi2ValueReference], *const T), Failure> {
-    if n == 0 {
-        return Ok((&[], values));
-    }
-    if vr.is_null() || values.is_null() {
-        return Err(Failure::Error(format!(
+    vrs: Option<&[Fmi2ValueReference]>,
+    values: Option<V>,
+) -> Result<(&[Fmi2ValueReference], V), Failure> {
+    match (vrs, values) {
+        (Some(vrs), Some(values)) => Ok((vrs, values)),
+        _ => Err(Failure::Error(format!(
             "NULL value-reference or value array for {n} values"
-        )));
+        ))),
     }
-    // SAFETY: see the contract.
-    Ok((unsafe { std::slice::from_raw_parts(vr, n) }, values))
 }
 
 macro_rules! getter {
@@ -42,29 +38,30 @@ macro_rules! getter {
             n: usize,
             value: *mut $ty,
         ) -> Fmi2Status {
-            // SAFETY: forwarded contract.
-            unsafe {
-                guard::<M>(c, $name, lc::GET_VALUES, |inst| {
-                    let (vrs, out) = arrays(vr, n, value as *const $ty)?;
-                    let out = out as *mut $ty;
+            // SAFETY: by the contract `vr` is NULL or holds `n` value references.
+            let vrs = unsafe { slice_in(vr, n) };
+            // SAFETY: by the contract `value` is NULL or holds `n` writable slots, apart from
+            // `vr` (another type).
+            let out = unsafe { slice_out(value, n) };
+            let body = |inst: &mut Instance<M>| {
+                let (vrs, out) = arrays(n, vrs, out)?;
+                #[allow(clippy::redundant_closure_call)]
+                if ($fast)(inst, vrs, &mut *out)? {
+                    return Ok(Fmi2Status::Ok);
+                }
+                for (slot, &r) in out.iter_mut().zip(vrs) {
+                    let var = Instance::<M>::variable(r, VarType::$vt)?;
+                    let Access::$vt { get, .. } = &var.access else {
+                        unreachable!("type checked by variable()")
+                    };
+                    let v = get(&mut inst.model, r).map_err(|e| value_error(var.name, r, &e))?;
                     #[allow(clippy::redundant_closure_call)]
-                    if ($fast)(inst, vrs, out)? {
-                        return Ok(Fmi2Status::Ok);
-                    }
-                    for (i, &r) in vrs.iter().enumerate() {
-                        let var = Instance::<M>::variable(r, VarType::$vt)?;
-                        let Access::$vt { get, .. } = &var.access else {
-                            unreachable!("type checked by variable()")
-                        };
-                        let v = get(&mut inst.model, r).map_err(|e| {
-                            Failure::Error(format!("`{}` (value reference {r}): {e}", var.name))
-                        })?;
-                        #[allow(clippy::redundant_closure_call)]
-                        out.add(i).write(($conv)(v));
-                    }
-                    Ok(Fmi2Status::Ok)
-                })
-            }
+                    slot.write(($conv)(v));
+                }
+                Ok(Fmi2Status::Ok)
+            };
+            // SAFETY: `c` is passed on under this function's own contract, which is `guard`'s.
+            unsafe { guard::<M>(c, $name, lc::GET_VALUES, body) }
         }
     };
 }
@@ -91,21 +88,19 @@ fn in_block(vrs: &[Fmi2ValueReference], (first, count): (u32, u32)) -> bool {
 fn no_fast_path<M: Model, T>(
     _: &mut Instance<M>,
     _: &[Fmi2ValueReference],
-    _: *mut T,
+    _: &mut [MaybeUninit<T>],
 ) -> Result<bool, Failure> {
     Ok(false)
 }
 
 /// `fmi2GetReal` of references that all lie in [`Model::REAL_OUTPUT_BLOCK`]: read them from
-/// [`Model::real_output_values`] (`Ok(false)`: not served here, use the variable table).
-///
-/// # Safety
-/// `out` must point to `vrs.len()` elements.
+/// [`Model::real_output_values`] into `out` (one slot per reference; `Ok(false)`: not served
+/// here, use the variable table).
 #[inline]
-unsafe fn fast_get_real<M: Model>(
+fn fast_get_real<M: Model>(
     inst: &mut Instance<M>,
     vrs: &[Fmi2ValueReference],
-    out: *mut f64,
+    out: &mut [MaybeUninit<f64>],
 ) -> Result<bool, Failure> {
     let block = M::REAL_OUTPUT_BLOCK;
     if !in_block(vrs, block) {
@@ -117,36 +112,30 @@ unsafe fn fast_get_real<M: Model>(
         Err(e) => {
             let r = vrs[0];
             let name = M::variables().get(r as usize).map_or("?", |v| v.name);
-            return Err(Failure::Error(format!(
-                "`{name}` (value reference {r}): {e}"
-            )));
+            return Err(value_error(name, r, &e));
         }
     };
-    for (i, &r) in vrs.iter().enumerate() {
-        // SAFETY: `i < vrs.len()`, see the contract; `r − first < count` was checked.
-        unsafe { out.add(i).write(values[(r - block.0) as usize]) };
+    for (slot, &r) in out.iter_mut().zip(vrs) {
+        // `r − first < count` was checked by `in_block`.
+        slot.write(values[(r - block.0) as usize]);
     }
     Ok(true)
 }
 
 /// `fmi2SetReal` of references that all lie in [`Model::REAL_INPUT_BLOCK`]: refuse the call if
 /// any value is not finite (storing none), else store them in [`Model::real_input_slots`]
-/// (`Ok(false)`: not served here, use the variable table).
-///
-/// # Safety
-/// `input` must point to `vrs.len()` elements.
+/// (`Ok(false)`: not served here, use the variable table). `values` has one value per
+/// reference.
 #[inline]
-unsafe fn fast_set_real<M: Model>(
+fn fast_set_real<M: Model>(
     inst: &mut Instance<M>,
     vrs: &[Fmi2ValueReference],
-    input: *const f64,
+    values: &[f64],
 ) -> Result<bool, Failure> {
     let (first, count) = M::REAL_INPUT_BLOCK;
     if count == 0 || vrs.is_empty() {
         return Ok(false);
     }
-    // SAFETY: see the contract.
-    let values = unsafe { std::slice::from_raw_parts(input, vrs.len()) };
     // One branch-free pass over the call (it vectorises): all in the block, all finite.
     let mut in_block = true;
     let mut finite = true;
@@ -183,7 +172,7 @@ unsafe fn fast_set_real<M: Model>(
 fn no_fast_set<M: Model, T>(
     _: &mut Instance<M>,
     _: &[Fmi2ValueReference],
-    _: *const T,
+    _: &[T],
 ) -> Result<bool, Failure> {
     Ok(false)
 }
@@ -198,29 +187,29 @@ pub unsafe fn get_string<M: Model>(
     n: usize,
     value: *mut Fmi2String,
 ) -> Fmi2Status {
-    // SAFETY: forwarded contract.
-    unsafe {
-        guard::<M>(c, "fmi2GetString", lc::GET_VALUES, |inst| {
-            let (vrs, out) = arrays(vr, n, value as *const Fmi2String)?;
-            let out = out as *mut Fmi2String;
-            let mut strings = Vec::with_capacity(n);
-            for &r in vrs {
-                let var = Instance::<M>::variable(r, VarType::String)?;
-                let Access::String { get, .. } = &var.access else {
-                    unreachable!("type checked by variable()")
-                };
-                let v = get(&mut inst.model, r).map_err(|e| {
-                    Failure::Error(format!("`{}` (value reference {r}): {e}", var.name))
-                })?;
-                strings.push(CString::new(v.replace('\0', "")).unwrap_or_default());
-            }
-            inst.strings = strings;
-            for (i, s) in inst.strings.iter().enumerate() {
-                out.add(i).write(s.as_ptr());
-            }
-            Ok(Fmi2Status::Ok)
-        })
-    }
+    // SAFETY: by the contract `vr` is NULL or holds `n` value references.
+    let vrs = unsafe { slice_in(vr, n) };
+    // SAFETY: by the contract `value` is NULL or holds `n` writable pointer slots.
+    let out = unsafe { slice_out(value, n) };
+    let body = |inst: &mut Instance<M>| {
+        let (vrs, out) = arrays(n, vrs, out)?;
+        let mut strings = Vec::with_capacity(n);
+        for &r in vrs {
+            let var = Instance::<M>::variable(r, VarType::String)?;
+            let Access::String { get, .. } = &var.access else {
+                unreachable!("type checked by variable()")
+            };
+            let v = get(&mut inst.model, r).map_err(|e| value_error(var.name, r, &e))?;
+            strings.push(CString::new(v.replace('\0', "")).unwrap_or_default());
+        }
+        inst.strings = strings;
+        for (slot, s) in out.iter_mut().zip(&inst.strings) {
+            slot.write(s.as_ptr());
+        }
+        Ok(Fmi2Status::Ok)
+    };
+    // SAFETY: `c` is passed on under this function's own contract, which is `guard`'s.
+    unsafe { guard::<M>(c, "fmi2GetString", lc::GET_VALUES, body) }
 }
 
 macro_rules! setter {
@@ -238,42 +227,45 @@ macro_rules! setter {
             n: usize,
             value: *const $ty,
         ) -> Fmi2Status {
-            // SAFETY: forwarded contract.
-            unsafe {
-                guard::<M>(c, $name, lc::SET_VALUES, |inst| {
-                    let (vrs, input) = arrays(vr, n, value)?;
+            // SAFETY: by the contract `vr` is NULL or holds `n` value references.
+            let vrs = unsafe { slice_in(vr, n) };
+            // SAFETY: by the contract `value` is NULL or holds `n` values.
+            let values = unsafe { slice_in(value, n) };
+            let body = |inst: &mut Instance<M>| {
+                let (vrs, input) = arrays(n, vrs, values)?;
+                #[allow(clippy::redundant_closure_call)]
+                if ($fast)(inst, vrs, input)? {
+                    return Ok(Fmi2Status::Ok);
+                }
+                let vars = M::variables();
+                // First pass: check everything; second pass: store (nothing is stored if
+                // any value is refused). The value reference indexes the table directly.
+                for (&r, &raw) in vrs.iter().zip(input) {
+                    let var = match vars.get(r as usize) {
+                        Some(var @ Variable { access: Access::$vt { set: Some(_), .. }, .. }) => var,
+                        found => return Err(unsettable(inst, r, VarType::$vt, found)),
+                    };
+                    inst.check_settable(var, r)?;
                     #[allow(clippy::redundant_closure_call)]
-                    if ($fast)(inst, vrs, input)? {
-                        return Ok(Fmi2Status::Ok);
+                    let v = ($conv)(raw);
+                    #[allow(clippy::redundant_closure_call)]
+                    if let Err(e) = ($check)(&v) {
+                        return Err(bad_value(var.name, r, e));
                     }
-                    let vars = M::variables();
-                    // First pass: check everything; second pass: store (nothing is stored if
-                    // any value is refused). The value reference indexes the table directly.
-                    for (i, &r) in vrs.iter().enumerate() {
-                        let var = match vars.get(r as usize) {
-                            Some(var @ Variable { access: Access::$vt { set: Some(_), .. }, .. }) => var,
-                            found => return Err(unsettable(inst, r, VarType::$vt, found)),
-                        };
-                        inst.check_settable(var, r)?;
+                }
+                for (&r, &raw) in vrs.iter().zip(input) {
+                    // Checked above: every `r` is a settable variable of this type.
+                    if let Some(Variable { access: Access::$vt { set: Some(set), .. }, .. }) =
+                        vars.get(r as usize)
+                    {
                         #[allow(clippy::redundant_closure_call)]
-                        let v = ($conv)(input.add(i).read());
-                        #[allow(clippy::redundant_closure_call)]
-                        if let Err(e) = ($check)(&v) {
-                            return Err(bad_value(var.name, r, e));
-                        }
+                        set(&mut inst.model, r, ($conv)(raw));
                     }
-                    for (i, &r) in vrs.iter().enumerate() {
-                        // Checked above: every `r` is a settable variable of this type.
-                        if let Some(Variable { access: Access::$vt { set: Some(set), .. }, .. }) =
-                            vars.get(r as usize)
-                        {
-                            #[allow(clippy::redundant_closure_call)]
-                            set(&mut inst.model, r, ($conv)(input.add(i).read()));
-                        }
-                    }
-                    Ok(Fmi2Status::Ok)
-                })
-            }
+                }
+                Ok(Fmi2Status::Ok)
+            };
+            // SAFETY: `c` is passed on under this function's own contract, which is `guard`'s.
+            unsafe { guard::<M>(c, $name, lc::SET_VALUES, body) }
         }
     };
 }
@@ -298,6 +290,16 @@ fn unsettable<M: Model>(
     Failure::Error(format!(
         "`{}` (value reference {r}) cannot be set",
         var.name
+    ))
+}
+
+/// A getter's error for `name` (value reference `r`).
+#[cold]
+#[inline(never)]
+fn value_error(name: &str, r: u32, e: &ModelError) -> Failure {
+    Failure::Error(format!(
+        "`{name}` (value reference {r}): {}",
+        crate::error::message(e)
     ))
 }
 
@@ -332,29 +334,36 @@ pub unsafe fn set_string<M: Model>(
     n: usize,
     value: *const Fmi2String,
 ) -> Fmi2Status {
-    // SAFETY: forwarded contract.
-    unsafe {
-        guard::<M>(c, "fmi2SetString", lc::SET_VALUES, |inst| {
-            let (vrs, input) = arrays(vr, n, value)?;
-            let mut setters = Vec::with_capacity(n);
-            for (i, &r) in vrs.iter().enumerate() {
-                let var = Instance::<M>::variable(r, VarType::String)?;
-                inst.check_settable(var, r)?;
-                let Access::String { set: Some(set), .. } = &var.access else {
-                    return Err(Failure::Error(format!(
-                        "`{}` (value reference {r}) cannot be set",
-                        var.name
-                    )));
-                };
-                let v = opt_str(input.add(i).read()).ok_or_else(|| {
-                    Failure::Error(format!("`{}` (value reference {r}): NULL string", var.name))
-                })?;
-                setters.push((*set, r, v));
-            }
-            for (set, r, v) in setters {
-                set(&mut inst.model, r, &v);
-            }
-            Ok(Fmi2Status::Ok)
-        })
-    }
+    // SAFETY: by the contract `vr` is NULL or holds `n` value references.
+    let vrs = unsafe { slice_in(vr, n) };
+    // SAFETY: by the contract `value` is NULL or holds `n` string pointers.
+    let pointers = unsafe { slice_in(value, n) };
+    // SAFETY: by the contract each pointer is NULL (refused below) or a NUL-terminated string;
+    // the strings are copied here.
+    let texts: Option<Vec<Option<String>>> =
+        pointers.map(|ps| ps.iter().map(|&p| unsafe { opt_str(p) }).collect());
+    let body = |inst: &mut Instance<M>| {
+        let (vrs, texts) = arrays(n, vrs, texts)?;
+        let mut setters = Vec::with_capacity(n);
+        for (&r, text) in vrs.iter().zip(texts) {
+            let var = Instance::<M>::variable(r, VarType::String)?;
+            inst.check_settable(var, r)?;
+            let Access::String { set: Some(set), .. } = &var.access else {
+                return Err(Failure::Error(format!(
+                    "`{}` (value reference {r}) cannot be set",
+                    var.name
+                )));
+            };
+            let v = text.ok_or_else(|| {
+                Failure::Error(format!("`{}` (value reference {r}): NULL string", var.name))
+            })?;
+            setters.push((*set, r, v));
+        }
+        for (set, r, v) in setters {
+            set(&mut inst.model, r, &v);
+        }
+        Ok(Fmi2Status::Ok)
+    };
+    // SAFETY: `c` is passed on under this function's own contract, which is `guard`'s.
+    unsafe { guard::<M>(c, "fmi2SetString", lc::SET_VALUES, body) }
 }

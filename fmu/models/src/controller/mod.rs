@@ -25,7 +25,7 @@ use amsim_controller::observer::ObserverState;
 use amsim_controller::signals::{Command, Measurement, ReferenceSample};
 use amsim_controller::{ControllerKind, ControllerStack};
 use amsim_fmi2::store::{HasParams, ParamStore};
-use amsim_fmi2::{Model, ModelInfo, StepError, Variable, VariableTable};
+use amsim_fmi2::{Model, ModelError, ModelInfo, Variable, VariableTable};
 use amsim_plant::State;
 use state::{ControllerState, RunState, StackState};
 
@@ -80,9 +80,15 @@ impl HasParams for ControllerFmu {
 /// FMU-state layout change.
 pub const GUID: &str = "amsim-controller-fmi2-v2-icbe79ed09c32c7b0";
 
+const NOT_INITIALIZED: ModelError = ModelError::NotInitialized {
+    model: "controller",
+};
+
 impl ControllerFmu {
     /// The scenario and law the parameters describe.
-    pub fn configuration(&self) -> Result<(amsim_controller::Scenario, ControllerKind), String> {
+    pub fn configuration(
+        &self,
+    ) -> Result<(amsim_controller::Scenario, ControllerKind), ModelError> {
         let sc = params::scenario(
             self,
             "amsim_controller",
@@ -90,20 +96,19 @@ impl ControllerFmu {
             false,
         )?;
         let name = params::string_param(self, "controller");
-        let kind = ControllerKind::from_name(&name).ok_or_else(|| {
-            format!("parameter controller: unknown law {name:?}; expected cngftsm, gftsm, cnsm, cpid or ibc")
+        let kind = ControllerKind::from_name(&name).ok_or_else(|| ModelError::Parameter {
+            name: "controller".to_string(),
+            reason: format!("unknown law {name:?}; expected cngftsm, gftsm, cnsm, cpid or ibc"),
         })?;
         Ok((sc, kind))
     }
 
-    fn build(&mut self) -> Result<(), String> {
+    fn build(&mut self) -> Result<(), ModelError> {
         let (sc, kind) = self.configuration()?;
         let h = sc.simulation.h;
-        let k = index_of(self.start_time, h).ok_or_else(|| {
-            format!(
-                "start time {} s is not a whole number of sample periods simulation.h = {h} s",
-                self.start_time
-            )
+        let k = index_of(self.start_time, h).ok_or(ModelError::StartTime {
+            start: self.start_time,
+            period: h,
         })?;
         let stack = ControllerStack::new(&sc, kind);
         let base = stack.snapshot();
@@ -121,19 +126,17 @@ impl ControllerFmu {
         Ok(())
     }
 
-    fn running(&mut self) -> Result<&mut Run, String> {
+    fn running(&mut self) -> Result<&mut Run, ModelError> {
         if self.run.is_none() || self.params.changed() {
             self.build()?;
         }
-        self.run
-            .as_mut()
-            .ok_or_else(|| "the controller is not initialized".to_string())
+        self.run.as_mut().ok_or(NOT_INITIALIZED)
     }
 
     /// The output for the current sample (computed on demand, see the module docs); an error
     /// if it is not finite.
     #[inline]
-    pub(crate) fn output(&mut self) -> Result<&ControllerOutput, String> {
+    pub(crate) fn output(&mut self) -> Result<&ControllerOutput, ModelError> {
         let cached = !self.inputs_changed
             && !self.params.changed()
             && self.run.as_ref().is_some_and(|r| r.published.is_some());
@@ -146,12 +149,14 @@ impl ControllerFmu {
                 published_finite: true,
                 ..
             }) => Ok(o),
-            Some(r) => Err(r.divergence()),
-            None => Err("the controller is not initialized".to_string()),
+            Some(r) => Err(ModelError::NonFinite {
+                what: r.divergence(),
+            }),
+            None => Err(NOT_INITIALIZED),
         }
     }
 
-    fn compute(&mut self) -> Result<(), String> {
+    fn compute(&mut self) -> Result<(), ModelError> {
         let state = State(self.meas);
         let refs = self.refs;
         let force_mode = self.force_mode;
@@ -192,7 +197,7 @@ impl ControllerFmu {
         Ok(())
     }
 
-    pub(crate) fn tilt_guard_hits(&mut self) -> Result<i32, String> {
+    pub(crate) fn tilt_guard_hits(&mut self) -> Result<i32, ModelError> {
         self.output()?;
         let run = self.running()?;
         Ok(run
@@ -276,41 +281,49 @@ impl Model for ControllerFmu {
         }
     }
 
-    fn enter_initialization(&mut self, start_time: f64) -> Result<(), String> {
+    fn enter_initialization(&mut self, start_time: f64) -> Result<(), ModelError> {
         self.start_time = start_time;
         self.build()
     }
 
-    fn exit_initialization(&mut self) -> Result<(), String> {
+    fn exit_initialization(&mut self) -> Result<(), ModelError> {
         self.running().map(|_| ())
     }
 
-    fn do_step(&mut self, t: f64, step: f64) -> Result<(), StepError> {
-        let run = self.running().map_err(StepError::Rejected)?;
+    fn do_step(&mut self, t: f64, step: f64) -> Result<(), ModelError> {
+        let run = self.running()?;
         let (h, k) = (run.h, run.k);
         if !is_sample(t, h, k) {
-            return Err(StepError::Rejected(format!(
-                "currentCommunicationPoint {t} s is not the controller's time {} s (sample {k})",
-                k as f64 * h
-            )));
+            return Err(ModelError::CommunicationPoint {
+                model: "controller",
+                got: t,
+                expected: k as f64 * h,
+                sample: k,
+            });
         }
         if !is_one_period(step, h) {
-            return Err(StepError::Rejected(format!(
-                "communicationStepSize {step} s differs from the sample period simulation.h = {h} s: the controller samples once per step"
-            )));
+            return Err(ModelError::StepSize {
+                got: step,
+                rule: format!(
+                    "differs from the sample period simulation.h = {h} s: the controller samples once per step"
+                ),
+            });
         }
         if run.published.is_none() {
-            self.compute().map_err(StepError::Rejected)?;
+            self.compute()?;
         }
         // `compute` leaves `run` built (it fails otherwise), so this does not rebuild.
-        let Some(run) = self.run.as_mut() else {
-            return Err(StepError::Rejected(
-                "the controller is not initialized".to_string(),
-            ));
-        };
+        let run = self.run.as_mut().ok_or(NOT_INITIALIZED)?;
         let command = match (&run.published, run.published_finite) {
             (Some(o), true) => o.command,
-            _ => return Err(StepError::Diverged(run.divergence())),
+            // The sample is not committed: the controller stays at t_k.
+            _ => {
+                return Err(ModelError::Diverged {
+                    what: run.divergence(),
+                    t: run.k as f64 * run.h,
+                    source: None,
+                })
+            }
         };
         run.applied = command;
         run.k += 1;
@@ -355,11 +368,11 @@ impl Model for ControllerFmu {
     const REAL_OUTPUT_BLOCK: (u32, u32) = variables::COMMAND_BLOCK;
 
     #[inline]
-    fn real_output_values(&mut self) -> Result<&[f64], String> {
+    fn real_output_values(&mut self) -> Result<&[f64], ModelError> {
         self.output().map(|o| &o.command.u[..])
     }
 
-    fn restore(&mut self, s: &ControllerState) -> Result<(), String> {
+    fn restore(&mut self, s: &ControllerState) -> Result<(), ModelError> {
         self.inputs_changed = s.inputs_changed;
         self.start_time = s.start_time;
         match &s.run {
@@ -369,7 +382,7 @@ impl Model for ControllerFmu {
             }
             Some(rs) => {
                 self.build()?;
-                let run = self.run.as_mut().ok_or("not built")?;
+                let run = self.run.as_mut().ok_or(NOT_INITIALIZED)?;
                 run.k = rs.k;
                 run.applied = (&rs.applied).into();
                 run.stack.restore(&(&rs.stack).into());

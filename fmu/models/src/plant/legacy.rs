@@ -7,6 +7,7 @@ use super::variables::{V1_VARIABLES, VARIABLES};
 use super::PlantState;
 use amsim_fmi2::snapshot::{decode_payload, Snapshot, Value};
 use amsim_fmi2::variable::Access;
+use amsim_fmi2::ModelError;
 use serde::Deserialize;
 
 /// The first interface's model state.
@@ -44,8 +45,12 @@ fn settable_start<M>(access: &Access<M>) -> Option<Value> {
 }
 
 /// Upgrade a first-interface payload.
-pub fn upgrade_v1(payload: &[u8]) -> Result<Snapshot<PlantState>, String> {
-    let old: Snapshot<PlantStateV1> = decode_payload(payload).map_err(|e| e.to_string())?;
+pub fn upgrade_v1(payload: &[u8]) -> Result<Snapshot<PlantState>, ModelError> {
+    let old: Snapshot<PlantStateV1> =
+        decode_payload(payload).map_err(|source| ModelError::Upgrade {
+            guid: super::GUID_V1,
+            source,
+        })?;
     let mut values = old.values;
     values.extend(
         VARIABLES[V1_VARIABLES..]

@@ -3,8 +3,8 @@
 //! At communication point t_k = k·h the outputs are the state x(t_k), the true disturbances at
 //! t_k and the contact force; `fmi2DoStep(t_k, n·h)` integrates n RK4 periods with the inputs
 //! U1–U4 held, through `PlantStack::advance` (the in-process loop's own code). A state that
-//! becomes non-finite is not kept: the step returns `fmi2Error` and the outputs stay at the
-//! last finite state.
+//! becomes non-finite is not kept: the step returns `fmi2Discard` ([`ModelError::Diverged`])
+//! and the plant stays at the last finite period, whose time is the last successful time.
 //!
 //! The realism parameters (`sensors.*`, `actuators.*`, `mismatch.*`) configure the same
 //! [`PlantStack`] as a scenario file: the state outputs are then the noisy measurement
@@ -22,7 +22,7 @@ use crate::timing::{index_of, is_sample, periods_of};
 use amsim_controller::closed_loop::{PlantStack, Truth};
 use amsim_controller::signals::Command;
 use amsim_fmi2::store::{HasParams, ParamStore};
-use amsim_fmi2::{Model, ModelInfo, StepError, Variable, VariableTable};
+use amsim_fmi2::{Model, ModelError, ModelInfo, Variable, VariableTable};
 use amsim_plant::dynamics::thrust_x;
 use amsim_plant::{Disturbance, DisturbanceTerm, State};
 use serde::{Deserialize, Serialize};
@@ -34,6 +34,8 @@ pub const GUID: &str = "amsim-plant-fmi2-v2-i27166ff71124c36c";
 /// The GUID of the first interface (before the contact and realism parameters), whose serialized states
 /// are still read.
 pub const GUID_V1: &str = "amsim-plant-fmi2-v1-ic29e29067ec718c2";
+
+const NOT_INITIALIZED: ModelError = ModelError::NotInitialized { model: "plant" };
 
 #[derive(Debug, Clone)]
 struct Run {
@@ -91,7 +93,7 @@ impl PlantFmu {
     }
 
     /// The disturbance the `disturbance.*` parameters describe.
-    pub fn disturbance(&self) -> Result<Disturbance, String> {
+    pub fn disturbance(&self) -> Result<Disturbance, ModelError> {
         match params::string_param(self, "disturbance.profile").as_str() {
             "paper" => {
                 let pos = vec![self.paper_term("position")];
@@ -108,8 +110,11 @@ impl PlantFmu {
             "none" => Ok(Disturbance::none()),
             "custom" => {
                 let text = params::string_param(self, "disturbance.custom");
-                let mut d: Disturbance = toml::from_str(&text)
-                    .map_err(|e| format!("parameter disturbance.custom: {}", e.to_string().trim_end()))?;
+                let mut d: Disturbance =
+                    toml::from_str(&text).map_err(|e| ModelError::Parameter {
+                        name: "disturbance.custom".to_string(),
+                        reason: e.to_string().trim_end().to_string(),
+                    })?;
                 // Channels the text leaves out get no disturbance (not the paper's).
                 let table: toml::Table = toml::from_str(&text).unwrap_or_default();
                 let none = Disturbance::none();
@@ -127,14 +132,15 @@ impl PlantFmu {
                 }
                 Ok(d)
             }
-            other => Err(format!(
-                "parameter disturbance.profile: unknown profile {other:?}; expected paper, none or custom"
-            )),
+            other => Err(ModelError::Parameter {
+                name: "disturbance.profile".to_string(),
+                reason: format!("unknown profile {other:?}; expected paper, none or custom"),
+            }),
         }
     }
 
     /// The scenario the parameters describe.
-    pub fn configuration(&self) -> Result<amsim_controller::Scenario, String> {
+    pub fn configuration(&self) -> Result<amsim_controller::Scenario, ModelError> {
         let mut sc = params::scenario(self, "amsim_plant", variables::is_scenario_key, false)?;
         sc.disturbance = self.disturbance()?;
         let vector = |name: &str| {
@@ -144,23 +150,25 @@ impl PlantFmu {
         sc.contact.normal = vector("normal");
         let n = sc.contact.normal;
         if !(n.iter().all(|c| c.is_finite()) && n.iter().any(|&c| c != 0.0)) {
-            return Err(format!(
-                "parameters contact.normal.x/y/z: must be a non-zero direction, got {n:?}"
-            ));
+            return Err(ModelError::Parameter {
+                name: "contact.normal.x/y/z".to_string(),
+                reason: format!("must be a non-zero direction, got {n:?}"),
+            });
         }
         if !sc.contact.point.iter().all(|c| c.is_finite()) {
-            return Err("parameters contact.point.x/y/z: must be finite".to_string());
+            return Err(ModelError::Parameter {
+                name: "contact.point.x/y/z".to_string(),
+                reason: "must be finite".to_string(),
+            });
         }
         Ok(sc)
     }
 
-    fn build(&mut self) -> Result<(), String> {
+    fn build(&mut self) -> Result<(), ModelError> {
         let sc = self.configuration()?;
-        let k = index_of(self.start_time, sc.simulation.h).ok_or_else(|| {
-            format!(
-                "start time {} s is not a whole number of periods simulation.h = {} s",
-                self.start_time, sc.simulation.h
-            )
+        let k = index_of(self.start_time, sc.simulation.h).ok_or(ModelError::StartTime {
+            start: self.start_time,
+            period: sc.simulation.h,
         })?;
         self.run = Some(Run {
             stack: PlantStack::new(&sc),
@@ -171,22 +179,20 @@ impl PlantFmu {
         Ok(())
     }
 
-    fn running(&mut self) -> Result<&mut Run, String> {
+    fn running(&mut self) -> Result<&mut Run, ModelError> {
         if self.run.is_none() || self.params.changed() {
             self.build()?;
         }
-        self.run
-            .as_mut()
-            .ok_or_else(|| "the plant is not initialized".to_string())
+        self.run.as_mut().ok_or(NOT_INITIALIZED)
     }
 
     /// The state the sensors report at the current sample (the true state without noise).
-    pub(crate) fn measured(&mut self) -> Result<[f64; 12], String> {
+    pub(crate) fn measured(&mut self) -> Result<[f64; 12], ModelError> {
         let run = self.running()?;
         Ok(run.stack.measure(run.k).state.0)
     }
 
-    pub(crate) fn truth(&mut self) -> Result<Truth, String> {
+    pub(crate) fn truth(&mut self) -> Result<Truth, ModelError> {
         let run = self.running()?;
         match run.truth {
             Some((k, t)) if k == run.k => Ok(t),
@@ -198,20 +204,20 @@ impl PlantFmu {
         }
     }
 
-    pub(crate) fn external_attitude(&mut self, j: usize) -> Result<f64, String> {
+    pub(crate) fn external_attitude(&mut self, j: usize) -> Result<f64, ModelError> {
         let run = self.running()?;
         let t = run.stack.time(run.k);
         Ok(run.stack.plant.disturbance_at(t)[3 + j])
     }
 
     /// The paper's force estimate m g tan θ (output `F`).
-    pub(crate) fn contact_force(&mut self) -> Result<f64, String> {
+    pub(crate) fn contact_force(&mut self) -> Result<f64, ModelError> {
         let run = self.running()?;
         let p = run.stack.plant.params();
         Ok(p.m * p.g * run.stack.plant.state().0[4].tan())
     }
 
-    pub(crate) fn thrust_x(&mut self) -> Result<f64, String> {
+    pub(crate) fn thrust_x(&mut self) -> Result<f64, ModelError> {
         let u1 = self.u[0];
         let run = self.running()?;
         Ok(thrust_x(u1, run.stack.plant.state().angles()))
@@ -240,49 +246,54 @@ impl Model for PlantFmu {
         }
     }
 
-    fn enter_initialization(&mut self, start_time: f64) -> Result<(), String> {
+    fn enter_initialization(&mut self, start_time: f64) -> Result<(), ModelError> {
         self.start_time = start_time;
         self.build()
     }
 
-    fn exit_initialization(&mut self) -> Result<(), String> {
+    fn exit_initialization(&mut self) -> Result<(), ModelError> {
         self.running().map(|_| ())
     }
 
-    fn do_step(&mut self, t: f64, step: f64) -> Result<(), StepError> {
+    fn do_step(&mut self, t: f64, step: f64) -> Result<(), ModelError> {
         let u = self.u;
-        let run = self.running().map_err(StepError::Rejected)?;
+        let run = self.running()?;
         let h = run.stack.h;
         if !is_sample(t, h, run.k) {
-            return Err(StepError::Rejected(format!(
-                "currentCommunicationPoint {t} s is not the plant's time {} s (sample {})",
-                run.stack.time(run.k),
-                run.k
-            )));
+            return Err(ModelError::CommunicationPoint {
+                model: "plant",
+                got: t,
+                expected: run.stack.time(run.k),
+                sample: run.k,
+            });
         }
         let n = if step == h {
             Some(1)
         } else {
             periods_of(step, h)
         };
-        let n = n.ok_or_else(|| {
-            StepError::Rejected(format!(
-                "communicationStepSize {step} s is not a whole number of periods simulation.h = {h} s"
-            ))
+        let n = n.ok_or_else(|| ModelError::StepSize {
+            got: step,
+            rule: format!("is not a whole number of periods simulation.h = {h} s"),
         })?;
         let cmd = Command { u, virt: [0.0; 3] };
-        let before: State = *run.stack.plant.state();
-        let hold = run.stack.sensor_hold();
-        let k0 = run.k;
         for _ in 0..n {
+            // Each period from the last finite state: a divergence keeps the state (and the
+            // held sensor reading) of the period before it.
+            let before: State = *run.stack.plant.state();
+            let hold = run.stack.sensor_hold();
+            let rotors = run.stack.plant.rotor_thrusts();
             if let Err(d) = run.stack.advance(run.k, &cmd) {
                 run.stack.plant.set_state(before);
                 run.stack.set_sensor_hold(hold);
-                run.k = k0;
-                return Err(StepError::Diverged(format!(
-                    "the plant diverged: {d}; the state is kept at t = {} s",
-                    run.stack.time(k0)
-                )));
+                if let Some(r) = rotors {
+                    run.stack.plant.set_rotor_thrusts(r);
+                }
+                return Err(ModelError::Diverged {
+                    what: "the plant diverged".to_string(),
+                    t: run.stack.time(run.k),
+                    source: Some(Box::new(d)),
+                });
             }
             run.k += 1;
         }
@@ -315,14 +326,16 @@ impl Model for PlantFmu {
     fn upgrade(
         which: usize,
         payload: &[u8],
-    ) -> Result<amsim_fmi2::snapshot::Snapshot<PlantState>, String> {
+    ) -> Result<amsim_fmi2::snapshot::Snapshot<PlantState>, ModelError> {
         match which {
             0 => legacy::upgrade_v1(payload),
-            _ => Err(format!("unknown earlier interface {which}")),
+            _ => Err(ModelError::State {
+                reason: format!("unknown earlier interface {which}"),
+            }),
         }
     }
 
-    fn restore(&mut self, s: &PlantState) -> Result<(), String> {
+    fn restore(&mut self, s: &PlantState) -> Result<(), ModelError> {
         self.start_time = s.start_time;
         match s.run {
             None => {
@@ -331,7 +344,7 @@ impl Model for PlantFmu {
             }
             Some((k, x, hold)) => {
                 self.build()?;
-                let run = self.run.as_mut().ok_or("not built")?;
+                let run = self.run.as_mut().ok_or(NOT_INITIALIZED)?;
                 run.k = k;
                 run.stack.plant.set_state(State(x));
                 run.stack.set_sensor_hold(hold);
