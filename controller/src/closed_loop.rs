@@ -45,7 +45,7 @@ pub struct ControllerStack {
 }
 
 /// Everything the controller side produced at one sample.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct ControllerOutput {
     /// References used.
     pub reference: ReferenceSample,

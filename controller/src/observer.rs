@@ -51,7 +51,7 @@ impl EsoChannel {
 }
 
 /// Internal state of the observer, for snapshots (FMU state, IPC hand-over).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct ObserverState {
     /// `[z1, z2]` of the x, y, z, φ, θ, ψ channels.
     pub channels: [[f64; 2]; 6],

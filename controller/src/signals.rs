@@ -16,7 +16,7 @@ pub struct Measurement {
 }
 
 /// The observers' estimates at sample `k`.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct Estimates {
     /// Position-channel disturbance estimates D̂/m in m/s² (x, y, z).
     pub d_m: [f64; 3],
@@ -25,7 +25,7 @@ pub struct Estimates {
 }
 
 /// The control law's output: applied inputs and the virtual inputs behind them.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct Command {
     /// `[U1, U2, U3, U4]`: thrust in N, torques in N·m.
     pub u: [f64; 4],
@@ -35,7 +35,7 @@ pub struct Command {
 }
 
 /// References at sample `k` (MODEL.md §3).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct ReferenceSample {
     /// Position references `[x_d, y_d, z_d]` in m (x_d only used in position mode).
     pub pos: [f64; 3],
@@ -50,7 +50,7 @@ pub struct ReferenceSample {
 }
 
 /// Diagnostics the control law reports with each command.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct LawDiagnostics {
     /// Desired roll φ_d in rad.
     pub phi_d: f64,

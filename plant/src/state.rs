@@ -33,7 +33,7 @@ pub const R: usize = 11;
 /// Plant state: position (inertial, z up), Euler angles, velocities and Euler-angle rates.
 ///
 /// `p, q, r` are the Euler-angle rates exactly as MODEL.md §1 writes eq. (2).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct State(pub [f64; 12]);
 
 impl State {

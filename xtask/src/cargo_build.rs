@@ -4,10 +4,10 @@ use anyhow::{bail, Context, Result};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-/// The cdylib packages, in [`crate::package::SPECS`] order.
-pub const PACKAGES: [&str; 2] = ["amsim-fmu-controller", "amsim-fmu-plant"];
+use amsim_fmu_models::MODELS;
 
-/// Build both cdylibs with `profile` into `target_dir`; returns the libraries' paths.
+/// Build the cdylib of every model of [`MODELS`] with `profile` into `target_dir`; returns the
+/// libraries' paths, in [`MODELS`] order.
 pub fn build_cdylibs(root: &Path, target_dir: &Path, profile: &str) -> Result<Vec<PathBuf>> {
     let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
     let mut cmd = Command::new(cargo);
@@ -17,18 +17,18 @@ pub fn build_cdylibs(root: &Path, target_dir: &Path, profile: &str) -> Result<Ve
         .arg(profile)
         .arg("--target-dir")
         .arg(target_dir);
-    for p in PACKAGES {
-        cmd.arg("-p").arg(p);
+    for m in MODELS {
+        cmd.arg("-p").arg(m.package);
     }
     let status = cmd.status().context("running cargo build")?;
     if !status.success() {
         bail!("cargo build of the FMU libraries failed ({status})");
     }
     let dir = target_dir.join(if profile == "dev" { "debug" } else { profile });
-    PACKAGES
+    MODELS
         .iter()
-        .map(|p| {
-            let lib = dir.join(format!("lib{}.so", p.replace('-', "_")));
+        .map(|m| {
+            let lib = dir.join(m.library_file());
             if lib.is_file() {
                 Ok(lib)
             } else {

@@ -1,18 +1,23 @@
 //! `cargo xtask`: project automation.
 //!
-//! - `cargo xtask fmu [--out DIR] [--target-dir DIR] [--profile NAME]` builds the two FMU
-//!   cdylibs (release by default) and writes `amsim_controller.fmu` and `amsim_plant.fmu` to
-//!   `DIR` (default `<target dir>/fmu`). The archives are reproducible: sorted entries, deflate,
-//!   every timestamp from `SOURCE_DATE_EPOCH` (1980-01-01 if unset).
+//! - `cargo xtask fmu [--out DIR] [--target-dir DIR] [--profile NAME]` builds the cdylib of
+//!   every FMU in [`amsim_fmu_models::MODELS`] (release by default) and writes
+//!   `<modelIdentifier>.fmu` to `DIR` (default `<target dir>/fmu`). The archives are
+//!   reproducible: sorted entries, deflate, every timestamp from `SOURCE_DATE_EPOCH`
+//!   (1980-01-01 if unset).
+//! - `cargo xtask golden [--out DIR]` writes the golden FMU states of the current interfaces
+//!   and their expected row ([`amsim_fmu_models::golden`]) to `DIR` (default
+//!   `fmu/models/tests/golden`), after a deliberate interface or state-layout change.
 
 mod cargo_build;
 mod epoch;
+mod golden;
 mod package;
 
 use anyhow::{bail, Context, Result};
 use std::path::PathBuf;
 
-const USAGE: &str = "usage: cargo xtask fmu [--out DIR] [--target-dir DIR] [--profile NAME]";
+const USAGE: &str = "usage: cargo xtask fmu [--out DIR] [--target-dir DIR] [--profile NAME]\n       cargo xtask golden [--out DIR]";
 
 struct FmuArgs {
     out: Option<PathBuf>,
@@ -69,9 +74,9 @@ fn fmu(args: &[String]) -> Result<()> {
     let out = a.out.unwrap_or_else(|| target_dir.join("fmu"));
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
     let time = epoch::zip_time()?;
-    for (spec, lib) in package::SPECS.iter().zip(libs) {
-        let path = out.join(format!("{}.fmu", spec.identifier));
-        package::write_fmu(&path, spec, &lib, time)
+    for (model, lib) in amsim_fmu_models::MODELS.iter().zip(libs) {
+        let path = out.join(format!("{}.fmu", model.identifier));
+        package::write_fmu(&path, model, &lib, time)
             .with_context(|| format!("writing {}", path.display()))?;
         println!("{}", path.display());
     }
@@ -82,6 +87,7 @@ fn main() -> Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     match args.first().map(String::as_str) {
         Some("fmu") => fmu(&args[1..]),
+        Some("golden") => golden::run(&args[1..], &workspace_root()),
         _ => bail!("{USAGE}"),
     }
 }

@@ -2,54 +2,29 @@
 //! model's variable table, the shared library as `binaries/linux64/<modelIdentifier>.so`, all in
 //! sorted order with fixed timestamps and permissions (byte-for-byte reproducible).
 
-use amsim_fmi2::{description, documentation};
-use amsim_fmu_models::{docs, ControllerFmu, PlantFmu};
+use amsim_fmu_models::FmuModel;
 use anyhow::{Context, Result};
 use std::io::Write;
 use std::path::Path;
 use zip::write::SimpleFileOptions;
 use zip::CompressionMethod;
 
-/// One FMU to package.
-pub struct Spec {
-    /// `modelIdentifier` (file stems of the FMU and of its library).
-    pub identifier: &'static str,
-    /// The XML.
-    pub model_description: fn() -> String,
-    /// The HTML.
-    pub documentation: fn() -> String,
-}
-
-/// The two FMUs, in [`crate::cargo_build::PACKAGES`] order.
-pub const SPECS: [Spec; 2] = [
-    Spec {
-        identifier: "amsim_controller",
-        model_description: description::model_description::<ControllerFmu>,
-        documentation: || documentation::documentation::<ControllerFmu>(docs::CONTROLLER_INTRO),
-    },
-    Spec {
-        identifier: "amsim_plant",
-        model_description: description::model_description::<PlantFmu>,
-        documentation: || documentation::documentation::<PlantFmu>(docs::PLANT_INTRO),
-    },
-];
-
-/// Write `path` from `spec` and the built library `lib`.
-pub fn write_fmu(path: &Path, spec: &Spec, lib: &Path, time: zip::DateTime) -> Result<()> {
+/// Write `path` for `model` with the built library `lib`.
+pub fn write_fmu(path: &Path, model: &FmuModel, lib: &Path, time: zip::DateTime) -> Result<()> {
     let library = std::fs::read(lib).with_context(|| format!("reading {}", lib.display()))?;
     let mut entries: Vec<(String, Vec<u8>, u32)> = vec![
         (
             "modelDescription.xml".into(),
-            (spec.model_description)().into_bytes(),
+            (model.model_description)().into_bytes(),
             0o644,
         ),
         (
             "documentation/index.html".into(),
-            (spec.documentation)().into_bytes(),
+            model.documentation().into_bytes(),
             0o644,
         ),
         (
-            format!("binaries/linux64/{}.so", spec.identifier),
+            format!("binaries/linux64/{}.so", model.identifier),
             library,
             0o755,
         ),
@@ -100,7 +75,7 @@ mod tests {
         let lib = dir.join("lib.so");
         std::fs::write(&lib, b"\x7fELF not really a library").unwrap();
         let out = dir.join(name);
-        write_fmu(&out, &SPECS[0], &lib, time).unwrap();
+        write_fmu(&out, &amsim_fmu_models::MODELS[0], &lib, time).unwrap();
         std::fs::read(out).unwrap()
     }
 
@@ -140,7 +115,7 @@ mod tests {
         }
         let html = std::io::read_to_string(z.by_name("documentation/index.html").unwrap()).unwrap();
         use amsim_fmi2::VariableTable;
-        for v in ControllerFmu::variables() {
+        for v in amsim_fmu_models::ControllerFmu::variables() {
             assert!(
                 html.contains(&format!("<code>{}</code>", v.name)),
                 "{} undocumented",

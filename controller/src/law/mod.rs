@@ -97,7 +97,7 @@ impl std::fmt::Display for ControllerKind {
 pub const TILT_GUARD: f64 = 1e-3;
 
 /// The law's internal state (integrators, rate filters, counters), for snapshots.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct LawState {
     /// ∫e of the x, y, z, φ, θ, ψ channels (CPID, IBC).
     pub integral: [f64; 6],

@@ -23,6 +23,7 @@ pub mod documentation;
 pub mod error;
 pub mod export;
 pub mod hash;
+pub mod host;
 pub mod instance;
 pub mod lifecycle;
 pub mod logger;

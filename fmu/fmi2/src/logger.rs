@@ -35,7 +35,12 @@ pub struct Logger {
     instance_name: CString,
     logging_on: bool,
     enabled: [bool; CATEGORIES.len()],
+    /// An in-process host's copy of every emitted message (see [`crate::host`]).
+    sink: Option<Sink>,
 }
+
+/// Where an in-process host collects the messages: `(status, message)`.
+pub type Sink = std::sync::Arc<std::sync::Mutex<Vec<(Fmi2Status, String)>>>;
 
 // SAFETY: the environment pointer is only handed back to the importer's own logger, which
 // FMI requires to be callable from whichever thread calls into the instance.
@@ -72,7 +77,13 @@ impl Logger {
             instance_name: text(instance_name),
             logging_on,
             enabled: std::array::from_fn(|i| i != LOG_CALLS),
+            sink: None,
         }
+    }
+
+    /// Also copy every emitted message into `sink`.
+    pub fn set_sink(&mut self, sink: Sink) {
+        self.sink = Some(sink);
     }
 
     /// The instance name.
@@ -129,6 +140,11 @@ impl Logger {
     }
 
     fn emit(&self, status: Fmi2Status, category: usize, message: &str) {
+        if let Some(sink) = &self.sink {
+            sink.lock()
+                .unwrap_or_else(|e| e.into_inner())
+                .push((status, message.to_string()));
+        }
         let Some(callback) = self.callback else {
             return;
         };

@@ -6,18 +6,22 @@
 //!
 //! Both call exactly the functions of the in-process loop (`ControllerStack::sample`,
 //! `PlantStack::measure/truth/advance`) with time t_k = k·h from a step counter, so a
-//! Gauss-Seidel wiring of the two reproduces `amsim simulate` bit for bit. The cdylib crates
-//! `fmu/controller` and `fmu/plant` only export these types.
+//! Gauss-Seidel wiring of the two reproduces `amsim simulate` bit for bit. [`MODELS`] lists
+//! them; the cdylib crates `fmu/export/<name>/` only export these types.
 
 #![warn(missing_docs)]
 #![forbid(unsafe_code)]
 
 pub mod controller;
 pub mod docs;
+pub mod golden;
 pub mod params;
 pub mod plant;
+pub mod registry;
 pub mod timing;
 pub mod units;
+pub mod upgrade;
 
 pub use controller::ControllerFmu;
 pub use plant::PlantFmu;
+pub use registry::{FmuModel, MODELS};

@@ -1,6 +1,7 @@
 //! FMU state through the real libraries (`fmi` crate): get/set, serialize/deserialize into a
-//! fresh instance, a committed golden blob per FMU (format stability), and rejection of
-//! truncated, corrupted and foreign blobs.
+//! fresh instance, the committed golden blobs of every interface version (format stability)
+//! and what `cargo xtask golden` writes, and rejection of truncated, corrupted and foreign
+//! blobs.
 
 mod support;
 
@@ -60,39 +61,91 @@ fn golden_file(file: &str) -> Vec<u8> {
     std::fs::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
 
-fn golden(name: &str) -> Vec<u8> {
-    golden_file(&format!("{name}-t1s.bin"))
-}
-
 /// The committed blobs were saved at t = 1 s of the CNGFTSM paper run (after the exchange of
 /// sample 1000), with the row of that sample beside them (`expected-t1s.csv`). Loading them must
 /// give back exactly those values (the plant's state and truth, the controller's published
-/// output), and the loop must go on from there. `amsim_plant-t1s.bin` is the plant's first
-/// interface (GUID v1, read through the upgrade path), `amsim_plant-v2-t1s.bin` the current.
+/// output), and the loop must go on from there. `<model>-v1-t1s.bin` are the first interfaces
+/// (read through the upgrade paths), `<model>-v2-t1s.bin` the current ones.
 #[test]
 fn committed_golden_blobs_still_load_with_their_values() {
-    for plant_blob in ["amsim_plant", "amsim_plant-v2"] {
-        golden_loads(plant_blob);
+    let csv = golden_file("expected-t1s.csv");
+    for (plant_blob, ctl_blob) in [
+        ("amsim_plant-v1-t1s.bin", "amsim_controller-v1-t1s.bin"),
+        ("amsim_plant-v2-t1s.bin", "amsim_controller-v2-t1s.bin"),
+        ("amsim_plant-v1-t1s.bin", "amsim_controller-v2-t1s.bin"),
+    ] {
+        let what = format!("{plant_blob} + {ctl_blob}");
+        golden_loads(
+            &what,
+            &golden_file(plant_blob),
+            &golden_file(ctl_blob),
+            &csv,
+        );
     }
 }
 
-fn golden_loads(plant_blob: &str) {
+/// What `cargo xtask golden` writes (computed in process through the export layer's API
+/// bodies) loads into the real libraries and gives back its own row, which is the in-process
+/// run's row of sample 1000.
+#[test]
+fn the_golden_writer_output_loads_in_the_libraries_with_its_row() {
+    let files = amsim_fmu_models::golden::files().expect("golden files");
+    let get = |suffix: &str| {
+        files
+            .iter()
+            .find(|(n, _)| n.ends_with(suffix))
+            .unwrap_or_else(|| {
+                panic!(
+                    "no {suffix} among {:?}",
+                    files.iter().map(|f| &f.0).collect::<Vec<_>>()
+                )
+            })
+            .1
+            .clone()
+    };
+    let plant = get(&amsim_fmu_models::golden::blob_name::<
+        amsim_fmu_models::PlantFmu,
+    >());
+    let ctl = get(&amsim_fmu_models::golden::blob_name::<
+        amsim_fmu_models::ControllerFmu,
+    >());
+    let csv = get("expected-t1s.csv");
+    golden_loads("written now", &plant, &ctl, &csv);
+    let want = simulate(&Scenario::paper(), ControllerKind::Cngftsm).rows[1000];
+    let text = String::from_utf8(csv).unwrap();
+    let row: Vec<f64> = text
+        .lines()
+        .nth(1)
+        .unwrap()
+        .split(',')
+        .map(|v| v.parse().unwrap())
+        .collect();
+    assert_eq!(
+        row.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+        want.values()
+            .iter()
+            .map(|v| v.to_bits())
+            .collect::<Vec<_>>()
+    );
+}
+
+fn golden_loads(what: &str, plant_blob: &[u8], ctl_blob: &[u8], csv: &[u8]) {
     let plant = Fmu::load("amsim_plant");
     let ctl = Fmu::load("amsim_controller");
     let mut lp = Loop::new(&plant, &ctl, "gftsm");
     let ps = lp
         .plant
-        .deserialize_fmu_state(&golden(plant_blob))
-        .expect("plant golden blob");
+        .deserialize_fmu_state(plant_blob)
+        .unwrap_or_else(|e| panic!("{what}: plant blob: {e:?}"));
     let cs = lp
         .ctl
-        .deserialize_fmu_state(&golden("amsim_controller"))
-        .expect("controller golden blob");
+        .deserialize_fmu_state(ctl_blob)
+        .unwrap_or_else(|e| panic!("{what}: controller blob: {e:?}"));
     assert!(lp.plant.set_fmu_state(&ps).ok().is_ok());
     assert!(lp.ctl.set_fmu_state(&cs).ok().is_ok());
     lp.k = 1000;
     let row = lp.exchange();
-    let text = String::from_utf8(golden_file("expected-t1s.csv")).unwrap();
+    let text = std::str::from_utf8(csv).unwrap();
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
     let values: Vec<f64> = lines
@@ -106,7 +159,7 @@ fn golden_loads(plant_blob: &str) {
         assert_eq!(
             got.to_bits(),
             want.to_bits(),
-            "{plant_blob}: {name}: loaded {got:?}, saved {want:?}"
+            "{what}: {name}: loaded {got:?}, saved {want:?}"
         );
     }
     lp.step();
@@ -114,35 +167,6 @@ fn golden_loads(plant_blob: &str) {
     assert!(rest
         .iter()
         .all(|r| r.values().iter().all(|v| v.is_finite())));
-}
-
-/// Writes the current golden blobs and their row (run with `AMSIM_WRITE_GOLDEN=1` after a
-/// deliberate format or interface change, together with a GUID change; keep the earlier
-/// interface's blob and teach the FMU to upgrade it). The plant's v1 blob is never rewritten.
-#[test]
-fn write_golden_blobs_when_asked() {
-    if std::env::var_os("AMSIM_WRITE_GOLDEN").is_none() {
-        return;
-    }
-    let plant = Fmu::load("amsim_plant");
-    let ctl = Fmu::load("amsim_controller");
-    let mut lp = Loop::new(&plant, &ctl, "cngftsm");
-    let row = lp.run_to(1000).pop().unwrap();
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden");
-    std::fs::create_dir_all(&dir).unwrap();
-    let ps = lp.plant.get_fmu_state().unwrap();
-    let cs = lp.ctl.get_fmu_state().unwrap();
-    let pb = lp.plant.serialize_fmu_state(&ps).unwrap();
-    let cb = lp.ctl.serialize_fmu_state(&cs).unwrap();
-    std::fs::write(dir.join("amsim_plant-v2-t1s.bin"), pb).unwrap();
-    std::fs::write(dir.join("amsim_controller-t1s.bin"), cb).unwrap();
-    let values: Vec<String> = row.values().iter().map(|v| format!("{v:?}")).collect();
-    let csv = format!(
-        "{}\n{}\n",
-        amsim_controller::COLUMNS.join(","),
-        values.join(",")
-    );
-    std::fs::write(dir.join("expected-t1s.csv"), csv).unwrap();
 }
 
 #[test]

@@ -46,8 +46,8 @@ fn venv_tool(name: &str) -> std::path::PathBuf {
 }
 
 #[test]
-fn fmpy_validate_and_fmutool_check_pass_on_both_fmus() {
-    for name in ["amsim_controller", "amsim_plant"] {
+fn fmpy_validate_and_fmutool_check_pass_on_every_fmu() {
+    for name in amsim_fmu_models::MODELS.iter().map(|m| m.identifier) {
         let out = run(Process::new(venv_tool("fmpy"))
             .arg("validate")
             .arg(fmu(name)));

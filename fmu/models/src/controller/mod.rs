@@ -14,6 +14,7 @@
 //!   measurement delay, consistently for the plant and for the observer's realized-input term
 //!   (the observer is fed the command the plant actually received).
 
+mod legacy;
 pub mod state;
 pub mod variables;
 
@@ -27,7 +28,7 @@ use amsim_controller::{ControllerKind, ControllerStack};
 use amsim_fmi2::store::{HasParams, ParamStore};
 use amsim_fmi2::{Model, ModelError, ModelInfo, Variable, VariableTable};
 use amsim_plant::State;
-use state::{ControllerState, RunState, StackState};
+use state::{ControllerState, RunState};
 
 /// The running loop of one instance.
 #[derive(Debug, Clone)]
@@ -75,6 +76,8 @@ impl HasParams for ControllerFmu {
         &mut self.params
     }
 }
+
+pub use legacy::GUID_V1;
 
 /// The controller's GUID. Change it (and the fingerprint test) whenever the variables or the
 /// FMU-state layout change.
@@ -345,10 +348,10 @@ impl Model for ControllerFmu {
             inputs_changed: self.inputs_changed,
             run: self.run.as_ref().map(|r| RunState {
                 k: r.k,
-                applied: (&r.applied).into(),
-                stack: StackState::from(&r.stack.snapshot()),
-                base: StackState::from(&r.base),
-                published: r.published.as_ref().map(Into::into),
+                applied: r.applied,
+                stack: r.stack.snapshot(),
+                base: r.base,
+                published: r.published,
             }),
         }
     }
@@ -372,6 +375,20 @@ impl Model for ControllerFmu {
         self.output().map(|o| &o.command.u[..])
     }
 
+    const LEGACY_GUIDS: &'static [&'static str] = &[legacy::GUID_V1];
+
+    fn upgrade(
+        which: usize,
+        payload: &[u8],
+    ) -> Result<amsim_fmi2::snapshot::Snapshot<ControllerState>, ModelError> {
+        match which {
+            0 => legacy::upgrade_v1(payload),
+            _ => Err(ModelError::State {
+                reason: format!("unknown earlier interface {which}"),
+            }),
+        }
+    }
+
     fn restore(&mut self, s: &ControllerState) -> Result<(), ModelError> {
         self.inputs_changed = s.inputs_changed;
         self.start_time = s.start_time;
@@ -384,10 +401,10 @@ impl Model for ControllerFmu {
                 self.build()?;
                 let run = self.run.as_mut().ok_or(NOT_INITIALIZED)?;
                 run.k = rs.k;
-                run.applied = (&rs.applied).into();
-                run.stack.restore(&(&rs.stack).into());
-                run.base = (&rs.base).into();
-                run.published = rs.published.as_ref().map(Into::into);
+                run.applied = rs.applied;
+                run.stack.restore(&rs.stack);
+                run.base = rs.base;
+                run.published = rs.published;
                 run.published_finite = run.published.as_ref().is_none_or(all_finite);
             }
         }

@@ -5,8 +5,8 @@
 
 use super::variables::{V1_VARIABLES, VARIABLES};
 use super::PlantState;
-use amsim_fmi2::snapshot::{decode_payload, Snapshot, Value};
-use amsim_fmi2::variable::Access;
+use crate::upgrade::settable_start;
+use amsim_fmi2::snapshot::{decode_payload, Snapshot};
 use amsim_fmi2::ModelError;
 use serde::Deserialize;
 
@@ -14,34 +14,7 @@ use serde::Deserialize;
 #[derive(Debug, Clone, Deserialize)]
 struct PlantStateV1 {
     start_time: f64,
-    run: Option<(u64, [f64; 12])>,
-}
-
-/// The start value of a settable variable (None for outputs).
-fn settable_start<M>(access: &Access<M>) -> Option<Value> {
-    match access {
-        Access::Real {
-            set: Some(_),
-            start,
-            ..
-        } => Some(Value::Real(*start)),
-        Access::Integer {
-            set: Some(_),
-            start,
-            ..
-        } => Some(Value::Integer(*start)),
-        Access::Boolean {
-            set: Some(_),
-            start,
-            ..
-        } => Some(Value::Boolean(*start)),
-        Access::String {
-            set: Some(_),
-            start,
-            ..
-        } => Some(Value::String(start.to_string())),
-        _ => None,
-    }
+    run: Option<(u64, amsim_plant::State)>,
 }
 
 /// Upgrade a first-interface payload.

@@ -60,7 +60,7 @@ pub struct PlantState {
     /// Start time of the experiment, s.
     pub start_time: f64,
     /// `(k, state, held force-sensor reading)` once initialization has started.
-    pub run: Option<(u64, [f64; 12], f64)>,
+    pub run: Option<(u64, State, f64)>,
     /// The rotor lag states (thrusts, N) when `actuators.enabled`.
     pub rotors: Option<[f64; 4]>,
 }
@@ -313,7 +313,7 @@ impl Model for PlantFmu {
             run: self
                 .run
                 .as_ref()
-                .map(|r| (r.k, r.stack.plant.state().0, r.stack.sensor_hold())),
+                .map(|r| (r.k, *r.stack.plant.state(), r.stack.sensor_hold())),
             rotors: self
                 .run
                 .as_ref()
@@ -346,7 +346,7 @@ impl Model for PlantFmu {
                 self.build()?;
                 let run = self.run.as_mut().ok_or(NOT_INITIALIZED)?;
                 run.k = k;
-                run.stack.plant.set_state(State(x));
+                run.stack.plant.set_state(x);
                 run.stack.set_sensor_hold(hold);
                 if let Some(t) = s.rotors {
                     run.stack.plant.set_rotor_thrusts(t);

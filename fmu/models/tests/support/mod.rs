@@ -42,7 +42,7 @@ pub fn scratch(name: &str) -> PathBuf {
     d
 }
 
-/// The directory holding `amsim_controller.fmu` and `amsim_plant.fmu`: `$AMSIM_FMU_DIR` if set,
+/// The directory holding the `.fmu` of every model of `MODELS`: `$AMSIM_FMU_DIR` if set,
 /// otherwise built here by `cargo xtask fmu` with a separate target directory (so the nested
 /// cargo never waits for the lock of the cargo running the tests).
 pub fn fmu_dir() -> &'static Path {
@@ -50,11 +50,15 @@ pub fn fmu_dir() -> &'static Path {
     DIR.get_or_init(|| {
         if let Some(d) = std::env::var_os("AMSIM_FMU_DIR") {
             let d = PathBuf::from(d);
-            assert!(
-                d.join("amsim_controller.fmu").is_file() && d.join("amsim_plant.fmu").is_file(),
-                "AMSIM_FMU_DIR={} lacks the FMUs",
-                d.display()
-            );
+            for m in amsim_fmu_models::MODELS {
+                let f = d.join(format!("{}.fmu", m.identifier));
+                assert!(
+                    f.is_file(),
+                    "AMSIM_FMU_DIR={}: no {}",
+                    d.display(),
+                    f.display()
+                );
+            }
             return d;
         }
         let out = target_dir().join("fmu-test/fmus");

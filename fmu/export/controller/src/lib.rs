@@ -1,6 +1,7 @@
 //! The `amsim_controller` FMU's shared library: the 34 `fmi2*` symbols for
 //! [`amsim_fmu_models::ControllerFmu`]. Packaged as `binaries/linux64/amsim_controller.so` by
-//! `cargo xtask fmu`.
+//! `cargo xtask fmu` (listed in
+//! [`amsim_fmu_models::MODELS`]).
 
 #![warn(missing_docs)]
 #![deny(unsafe_op_in_unsafe_fn)]

@@ -1,0 +1,62 @@
+//! [`MODELS`]: the one list of FMUs this repository builds. The workspace takes every
+//! `fmu/export/<name>/` cdylib crate (a members glob), `cargo xtask fmu` packages exactly the
+//! models listed here, and the tests iterate over it; a test checks that the list and the
+//! export folders agree. A new FMU is its model module here, its two-file export crate and one
+//! entry below.
+
+use crate::{docs, ControllerFmu, PlantFmu};
+use amsim_fmi2::{description, documentation, Model};
+
+/// One FMU: its model and the cdylib crate that exports it.
+#[derive(Debug, Clone, Copy)]
+pub struct FmuModel {
+    /// `modelIdentifier`: the file stems of the `.fmu` and of its library.
+    pub identifier: &'static str,
+    /// The GUID.
+    pub guid: &'static str,
+    /// The cdylib package (`fmu/export/<folder>/Cargo.toml`), built as `lib<package>.so`.
+    pub package: &'static str,
+    /// The export folder under `fmu/export/`.
+    pub folder: &'static str,
+    /// `modelDescription.xml`.
+    pub model_description: fn() -> String,
+    /// The introduction of `documentation/index.html`.
+    pub intro: &'static str,
+    documentation: fn(&str) -> String,
+}
+
+impl FmuModel {
+    /// The entry of model `M`, exported by the crate in `fmu/export/<folder>` named `package`,
+    /// documented with `intro` (HTML) before its generated variable table.
+    pub const fn of<M: Model>(
+        folder: &'static str,
+        package: &'static str,
+        intro: &'static str,
+    ) -> Self {
+        Self {
+            identifier: M::INFO.model_identifier,
+            guid: M::INFO.guid,
+            package,
+            folder,
+            model_description: description::model_description::<M>,
+            intro,
+            documentation: documentation::documentation::<M>,
+        }
+    }
+
+    /// `documentation/index.html`.
+    pub fn documentation(&self) -> String {
+        (self.documentation)(self.intro)
+    }
+
+    /// The library cargo builds for [`FmuModel::package`].
+    pub fn library_file(&self) -> String {
+        format!("lib{}.so", self.package.replace('-', "_"))
+    }
+}
+
+/// Every FMU of the repository.
+pub const MODELS: &[FmuModel] = &[
+    FmuModel::of::<ControllerFmu>("controller", "amsim-fmu-controller", docs::CONTROLLER_INTRO),
+    FmuModel::of::<PlantFmu>("plant", "amsim-fmu-plant", docs::PLANT_INTRO),
+];

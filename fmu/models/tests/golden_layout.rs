@@ -1,0 +1,60 @@
+//! The committed golden FMU states decoded in process (no shared library): a blob of the
+//! current interface re-encodes to the same bytes (the core types' serde derive writes the
+//! layout the blobs were saved with), and a blob of an earlier interface upgrades to exactly
+//! the current interface's blob saved at the same point of the same run.
+
+use amsim_fmi2::snapshot::{decode_payload, encode, open, Snapshot};
+use amsim_fmi2::Model;
+use amsim_fmu_models::{controller, plant, ControllerFmu, PlantFmu};
+
+fn golden(file: &str) -> Vec<u8> {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/golden")
+        .join(file);
+    std::fs::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// The current-interface snapshot in `file`, checked to re-encode byte for byte.
+fn current<M: Model>(file: &str) -> Snapshot<M::State>
+where
+    M::State: PartialEq + std::fmt::Debug,
+{
+    let bytes = golden(file);
+    let (which, payload) = open(&bytes, &[M::INFO.guid]).expect(file);
+    assert_eq!(which, 0);
+    let snap: Snapshot<M::State> = decode_payload(payload).expect(file);
+    assert_eq!(
+        encode(&snap, M::INFO.guid).unwrap(),
+        bytes,
+        "{file}: the derived serde layout differs from the saved one"
+    );
+    snap
+}
+
+/// The earlier-interface snapshot in `file`, upgraded.
+fn upgraded<M: Model>(file: &str, legacy: &str) -> Snapshot<M::State> {
+    let bytes = golden(file);
+    let (which, payload) = open(&bytes, &[M::INFO.guid, legacy]).expect(file);
+    assert_eq!(which, 1, "{file} is not a state of {legacy}");
+    M::upgrade(0, payload).unwrap_or_else(|e| panic!("{file}: {e}"))
+}
+
+#[test]
+fn current_blobs_re_encode_to_the_same_bytes() {
+    current::<ControllerFmu>("amsim_controller-v2-t1s.bin");
+    current::<PlantFmu>("amsim_plant-v2-t1s.bin");
+}
+
+#[test]
+fn the_first_controller_interface_upgrades_to_the_second_at_the_same_point() {
+    let v2 = current::<ControllerFmu>("amsim_controller-v2-t1s.bin");
+    let v1 = upgraded::<ControllerFmu>("amsim_controller-v1-t1s.bin", controller::GUID_V1);
+    assert_eq!(v1, v2);
+}
+
+#[test]
+fn the_first_plant_interface_upgrades_to_the_second_at_the_same_point() {
+    let v2 = current::<PlantFmu>("amsim_plant-v2-t1s.bin");
+    let v1 = upgraded::<PlantFmu>("amsim_plant-v1-t1s.bin", plant::GUID_V1);
+    assert_eq!(v1, v2);
+}
