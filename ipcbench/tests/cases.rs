@@ -1,16 +1,10 @@
 //! Every transport and the chain, measured across two (three) real processes without the
-//! `amsim` binary: this test executable re-executes itself as the echo side (the test
-//! `echo_entry` runs the echo when `AMSIM_IPCBENCH_TEST_SPEC` is set and is a no-op
-//! otherwise). Checks plausibility only — results ordered and complete, resources cleaned —
-//! never speed.
+//! `amsim` binary: the echo side is the crate's own `amsim-ipcbench-echo` program. Checks
+//! plausibility only — results ordered and complete, resources cleaned — never speed.
 
 use amsim_ipcbench::runner::{run_case, EchoCommand, Status};
 use amsim_ipcbench::spec::{Case, Pacing, Placement, Scenario, Transport};
 use amsim_ipcbench::stats::Summary;
-use std::io::Write;
-
-const VAR: &str = "AMSIM_IPCBENCH_TEST_SPEC";
-
 /// The cases run one at a time (they measure, and they check this process's shared memory).
 static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
@@ -18,33 +12,11 @@ fn serial() -> std::sync::MutexGuard<'static, ()> {
     SERIAL.lock().unwrap_or_else(|e| e.into_inner())
 }
 
-#[test]
-fn echo_entry() {
-    let Ok(spec) = std::env::var(VAR) else {
-        return;
-    };
-    let code = match amsim_ipcbench::echo::run(&spec) {
-        Ok(rep) => {
-            let mut out = std::io::stdout();
-            let _ = writeln!(out, "{}", serde_json::to_string(&rep).unwrap());
-            let _ = out.flush();
-            0
-        }
-        Err(e) => {
-            eprintln!("echo failed: {e}");
-            1
-        }
-    };
-    std::process::exit(code);
-}
-
 fn me() -> EchoCommand {
     EchoCommand {
-        program: std::env::current_exe().unwrap(),
-        args: ["echo_entry", "--exact", "--nocapture", "--test-threads=1"]
-            .map(Into::into)
-            .to_vec(),
-        spec_env: Some(VAR.into()),
+        program: env!("CARGO_BIN_EXE_amsim-ipcbench-echo").into(),
+        args: Vec::new(),
+        spec_env: None,
     }
 }
 
