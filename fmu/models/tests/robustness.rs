@@ -420,3 +420,38 @@ fn a_long_diverging_step_keeps_the_last_finite_period() {
     let y = state(&mut short);
     assert_eq!(x.map(f64::to_bits), y.map(f64::to_bits));
 }
+
+/// The controller stepped without its outputs being read (as a Jacobi master does) on
+/// measurements that make the command non-finite: the step returns `fmi2Discard`, the sample
+/// is not committed (last successful time stays t = 0) and the slave asks to terminate; reading
+/// that command is an `fmi2Error`, never a non-finite `fmi2OK`.
+#[test]
+fn a_diverging_controller_step_discards_without_committing_the_sample() {
+    let _g = lock();
+    let ctl = Fmu::load("amsim_controller");
+    let mut c = ctl.import.instantiate_cs("c", false, true).unwrap();
+    init(&mut c);
+    let huge = [1e300; 12];
+    Common::set_real(&mut c, &ctl.vrs(&support::STATE), &huge).unwrap();
+    let msgs = logged(|| {
+        assert!(matches!(
+            CoSimulation::do_step(&c, 0.0, 0.001, true),
+            Err(Fmi2Error::Discard)
+        ))
+    });
+    assert!(
+        has(
+            &msgs,
+            &[
+                "fmi2DoStep",
+                "the controller diverged at t = 0 s",
+                "asks to terminate"
+            ]
+        ),
+        "{msgs:?}"
+    );
+    assert!(CoSimulation::terminated(&mut c).unwrap());
+    assert_eq!(CoSimulation::last_successful_time(&mut c).unwrap(), 0.0);
+    let msgs = logged(|| assert!(Common::get_real(&mut c, &ctl.vrs(&["U1"]), &mut [0.0]).is_err()));
+    assert!(has(&msgs, &["`U1`", "diverged"]), "{msgs:?}");
+}
