@@ -35,11 +35,27 @@ pub struct Logger {
     instance_name: CString,
     logging_on: bool,
     enabled: [bool; CATEGORIES.len()],
+    /// An in-process host's copy of every emitted message (see [`crate::host`]).
+    sink: Option<Sink>,
 }
+
+/// Where an in-process host collects the messages: `(status, message)`.
+pub type Sink = std::sync::Arc<std::sync::Mutex<Vec<(Fmi2Status, String)>>>;
 
 // SAFETY: the environment pointer is only handed back to the importer's own logger, which
 // FMI requires to be callable from whichever thread calls into the instance.
 unsafe impl Send for Logger {}
+
+/// The index in [`CATEGORIES`] of messages with `status`.
+fn category_of(status: Fmi2Status) -> usize {
+    match status {
+        Fmi2Status::Warning => 0,
+        Fmi2Status::Discard => 1,
+        Fmi2Status::Error => 2,
+        Fmi2Status::Fatal => 3,
+        Fmi2Status::Ok | Fmi2Status::Pending => LOG_CALLS,
+    }
+}
 
 fn text(s: &str) -> CString {
     CString::new(s.replace('\0', "\\0")).unwrap_or_default()
@@ -61,7 +77,13 @@ impl Logger {
             instance_name: text(instance_name),
             logging_on,
             enabled: std::array::from_fn(|i| i != LOG_CALLS),
+            sink: None,
         }
+    }
+
+    /// Also copy every emitted message into `sink`.
+    pub fn set_sink(&mut self, sink: Sink) {
+        self.sink = Some(sink);
     }
 
     /// The instance name.
@@ -95,17 +117,17 @@ impl Logger {
 
     /// Log `message` with `status` (errors always, others if their category is enabled).
     pub fn log(&self, status: Fmi2Status, message: &str) {
-        let category = match status {
-            Fmi2Status::Warning => 0,
-            Fmi2Status::Discard => 1,
-            Fmi2Status::Error => 2,
-            Fmi2Status::Fatal => 3,
-            Fmi2Status::Ok | Fmi2Status::Pending => LOG_CALLS,
-        };
+        let category = category_of(status);
         if status < Fmi2Status::Error && !self.enabled(category) {
             return;
         }
         self.emit(status, category, message);
+    }
+
+    /// Log `message` with `status` in its category whether or not that category is enabled
+    /// (for a `fmi2Discard` that ends the run: the master must learn why).
+    pub fn log_always(&self, status: Fmi2Status, message: &str) {
+        self.emit(status, category_of(status), message);
     }
 
     /// Log a call trace line (category `logCalls`, if enabled); the message is only formatted
@@ -118,6 +140,11 @@ impl Logger {
     }
 
     fn emit(&self, status: Fmi2Status, category: usize, message: &str) {
+        if let Some(sink) = &self.sink {
+            sink.lock()
+                .unwrap_or_else(|e| e.into_inner())
+                .push((status, message.to_string()));
+        }
         let Some(callback) = self.callback else {
             return;
         };
