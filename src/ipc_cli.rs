@@ -6,7 +6,8 @@
 
 use crate::scenario_source;
 use amsim_controller::ControllerKind;
-use amsim_ipc::spec::{Mode, Placement, Role, Timing};
+use amsim_ipc::spec::{Mode, Placement, Timing};
+use amsim_ipc::Role;
 use amsim_ipc::RunOptions;
 use anyhow::{bail, Context, Result};
 use clap::{Args, ValueEnum};

@@ -1,4 +1,5 @@
-//! The monotonic clock shared by all processes (`CLOCK_MONOTONIC`, ns) and absolute sleeps.
+//! The monotonic clock shared by all processes (`CLOCK_MONOTONIC`, ns), absolute sleeps, and
+//! this process's CPU time.
 
 /// Now on `CLOCK_MONOTONIC`, ns (comparable across processes of one machine).
 #[inline]
@@ -9,6 +10,18 @@ pub fn now_ns() -> u64 {
     };
     // SAFETY: ts is a valid timespec; CLOCK_MONOTONIC always exists on Linux.
     unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
+    ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
+}
+
+/// CPU time this process has used so far (user + system, all threads), ns.
+#[inline]
+pub fn process_cpu_ns() -> u64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: ts is a valid timespec; CLOCK_PROCESS_CPUTIME_ID always exists on Linux.
+    unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut ts) };
     ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
 }
 
@@ -45,5 +58,17 @@ mod tests {
         let t = now_ns() + 2_000_000;
         sleep_until(t);
         assert!(now_ns() >= t);
+    }
+
+    #[test]
+    fn process_cpu_time_grows_while_this_thread_works() {
+        let (cpu0, wall0) = (process_cpu_ns(), now_ns());
+        let mut x = 0u64;
+        // Spin for at least 1 ms of CPU time (bounded by 10 s of wall time on a loaded machine).
+        while process_cpu_ns() - cpu0 < 1_000_000 && now_ns() - wall0 < 10_000_000_000 {
+            x = x.wrapping_mul(6364136223846793005).wrapping_add(1);
+        }
+        std::hint::black_box(x);
+        assert!(process_cpu_ns() - cpu0 >= 1_000_000);
     }
 }

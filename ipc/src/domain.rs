@@ -49,13 +49,13 @@ impl Domain {
     pub fn config(&self) -> Result<Config> {
         let mut config = Config::default();
         config.global.prefix = FileName::new(self.prefix.as_bytes())
-            .map_err(|e| IpcError::Spec(format!("prefix `{}`: {e:?}", self.prefix)))?;
+            .map_err(|e| IpcError::ice(format!("prefix `{}`", self.prefix), e))?;
         let mut root = self.root.display().to_string();
         if !root.ends_with('/') {
             root.push('/');
         }
         let path = IoxPath::new(root.as_bytes())
-            .map_err(|e| IpcError::Spec(format!("root `{root}`: {e:?}")))?;
+            .map_err(|e| IpcError::ice(format!("root path `{root}`"), e))?;
         config.global.set_root_path(&path);
         Ok(config)
     }

@@ -1,17 +1,22 @@
-//! The errors of the IPC layer.
+//! The errors of the IPC layer: one enum for nodes and the orchestrator, each variant keeping
+//! its typed cause (`#[source]`) where there is one.
 
-use crate::spec::Role;
+use crate::role::Role;
+
+/// The cause of an [`IpcError::Iceoryx`]: iceoryx2's own (`Copy`) error value, boxed.
+pub type IceoryxCause = Box<dyn std::error::Error + Send + Sync + 'static>;
 
 /// Everything that can go wrong in a node or the orchestrator.
 #[derive(Debug, thiserror::Error)]
 pub enum IpcError {
-    /// An iceoryx2 call failed (node, service or port creation, send, receive, wait).
-    #[error("iceoryx2: {what}: {detail}")]
+    /// An iceoryx2 call failed (node, service or port creation, send, receive, wait, names).
+    #[error("iceoryx2: {what}: {source}")]
     Iceoryx {
         /// What was being done.
         what: String,
-        /// The iceoryx2 error, formatted.
-        detail: String,
+        /// iceoryx2's error (downcast it to the iceoryx2 type to branch on it).
+        #[source]
+        source: IceoryxCause,
     },
     /// A file or process operation failed.
     #[error("{what}: {source}")]
@@ -19,11 +24,31 @@ pub enum IpcError {
         /// What was being done.
         what: String,
         /// Cause.
+        #[source]
         source: std::io::Error,
     },
-    /// A run or node specification is invalid.
+    /// A JSON document of the run (the spec, the plant's report) could not be read or written.
+    #[error("{what}: {source}")]
+    Json {
+        /// What was being done.
+        what: String,
+        /// Cause.
+        #[source]
+        source: serde_json::Error,
+    },
+    /// The run's scenario does not parse (as written into the run spec).
+    #[error("the scenario of the run: {source}")]
+    Scenario {
+        /// Cause.
+        #[source]
+        source: amsim_controller::ScenarioError,
+    },
+    /// A run specification is invalid (what is wrong, for people).
     #[error("invalid run specification: {0}")]
     Spec(String),
+    /// A node's command line is not `node <role> --spec FILE`.
+    #[error("usage: node {{plant|observer|controller}} --spec FILE ({0})")]
+    Usage(String),
     /// The upstream node of this node sent nothing within the watchdog time.
     #[error("{role}: watchdog: no {waiting_for} for {timeout_ms} ms (after sample {after})")]
     Watchdog {
@@ -36,12 +61,20 @@ pub enum IpcError {
         /// Samples completed before the silence.
         after: u64,
     },
-    /// A node did not become ready in time during the handshake.
+    /// Orchestrator side of the handshake: a node did not report ready in time.
     #[error("handshake: node `{role}` not ready after {timeout_ms} ms")]
     Handshake {
         /// The node that was not ready.
         role: Role,
         /// How long the orchestrator waited, ms.
+        timeout_ms: u64,
+    },
+    /// Node side of the handshake: the orchestrator did not say go in time.
+    #[error("{role}: no go from the orchestrator within {timeout_ms} ms")]
+    NoGo {
+        /// The node that waited.
+        role: Role,
+        /// How long it waited, ms.
         timeout_ms: u64,
     },
     /// The node was told to stop (by the orchestrator or a signal) before the run was complete.
@@ -63,11 +96,14 @@ pub enum IpcError {
 }
 
 impl IpcError {
-    /// Wrap an iceoryx2 error.
-    pub fn ice(what: impl Into<String>, e: impl std::fmt::Debug) -> Self {
+    /// Wrap an iceoryx2 error `source` met while doing `what`.
+    pub fn ice(
+        what: impl Into<String>,
+        source: impl std::error::Error + Send + Sync + 'static,
+    ) -> Self {
         Self::Iceoryx {
             what: what.into(),
-            detail: format!("{e:?}"),
+            source: Box::new(source),
         }
     }
 
@@ -78,7 +114,35 @@ impl IpcError {
             source,
         }
     }
+
+    /// Wrap a JSON error.
+    pub fn json(what: impl Into<String>, source: serde_json::Error) -> Self {
+        Self::Json {
+            what: what.into(),
+            source,
+        }
+    }
 }
 
 /// Result with [`IpcError`].
 pub type Result<T> = std::result::Result<T, IpcError>;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use iceoryx2::prelude::{NodeName, SemanticStringError};
+
+    #[test]
+    fn an_iceoryx_error_keeps_its_typed_cause() {
+        let long = "n".repeat(NodeName::max_len() + 1);
+        let cause = NodeName::new(&long).expect_err("an over-long node name is refused");
+        let e = IpcError::ice("node name", cause);
+        let source = std::error::Error::source(&e).expect("a source");
+        assert_eq!(
+            source.downcast_ref::<SemanticStringError>(),
+            Some(&cause),
+            "{e}"
+        );
+        assert!(e.to_string().starts_with("iceoryx2: node name: "), "{e}");
+    }
+}

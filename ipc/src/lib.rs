@@ -6,9 +6,14 @@
 //!   status), each with the sample index and time.
 //! - [`services`]: the service layout (pub/sub paired with event services for wake-ups;
 //!   blackboards for the latest control and status).
-//! - [`node`]: one loop per role, calling exactly the observer / control-law / plant code of the
-//!   in-process loop (MODEL.md §7), so lockstep runs are bit-identical to `amsim simulate`.
-//! - [`orchestrator`]: `amsim run` — domain per run, handshake, watchdogs, shutdown, cleanup.
+//! - [`role`]: the node roles (a leaf: every module may name one).
+//! - [`node`]: the one node event loop and the three roles served by it, each calling exactly
+//!   the observer / control-law / plant code of the in-process loop (MODEL.md §7), so lockstep
+//!   runs are bit-identical to `amsim simulate`.
+//! - [`orchestrator`]: `amsim run` as a [`Run`] — domain per run, handshake, supervision,
+//!   stop, cleanup on every path.
+//!
+//! The protocol between the orchestrator and the nodes is in `docs/ipc-protocol.md`.
 //!
 //! Waiting strategy: every node blocks on one iceoryx2 listener (never busy-polls): on this
 //! 2-core VM three spinning processes collapse. CPU placement and SCHED_FIFO are optional
@@ -24,6 +29,7 @@ pub mod log;
 pub mod node;
 pub mod orchestrator;
 pub mod payload;
+pub mod role;
 pub mod sched;
 pub mod services;
 pub mod signals;
@@ -31,5 +37,6 @@ pub mod spec;
 pub mod stats;
 
 pub use error::{IpcError, Result};
-pub use orchestrator::{run, RunOptions, RunOutcome, RunReport};
-pub use spec::{Mode, Placement, Role, Timing};
+pub use orchestrator::{run, Run, RunOptions, RunOutcome, RunReport};
+pub use role::Role;
+pub use spec::{Mode, Placement, Timing};

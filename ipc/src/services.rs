@@ -16,7 +16,7 @@
 //! node's phase and progress (which the orchestrator reads to say at which sample a node died).
 
 use crate::error::{IpcError, Result};
-use crate::spec::Role;
+use crate::role::Role;
 use iceoryx2::node::Node;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;

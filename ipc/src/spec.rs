@@ -1,47 +1,11 @@
-//! What a run is: roles, modes, timing, CPU placement — the specification the orchestrator
+//! What a run is: mode, timing, CPU placement — the specification the orchestrator
 //! writes to `spec.json` and every node reads.
 
+use crate::domain::Domain;
 use crate::error::{IpcError, Result};
 use amsim_controller::{ControllerKind, Scenario};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
-
-/// The three node roles.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Role {
-    /// Integrates the plant, is the clock in realtime mode, writes the log.
-    Plant,
-    /// Runs the extended state observers.
-    Observer,
-    /// Runs the control law.
-    Controller,
-}
-
-impl Role {
-    /// All three, in chain order.
-    pub const ALL: [Role; 3] = [Role::Plant, Role::Observer, Role::Controller];
-
-    /// Lower-case name (CLI value, iceoryx2 node name).
-    pub fn name(self) -> &'static str {
-        match self {
-            Role::Plant => "plant",
-            Role::Observer => "observer",
-            Role::Controller => "controller",
-        }
-    }
-
-    /// Index in [`Role::ALL`].
-    pub fn index(self) -> usize {
-        self as usize
-    }
-}
-
-impl std::fmt::Display for Role {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
-    }
-}
 
 /// How the loop is paced.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -94,7 +58,7 @@ impl Timing {
 /// Per-role CPU placement and scheduling.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub struct Placement {
-    /// CPU of each role (indexed by [`Role::index`]), `None` = let the scheduler decide.
+    /// CPU of each role (indexed by [`crate::role::Role::index`]), `None` = let the scheduler decide.
     pub cpu: [Option<usize>; 3],
     /// SCHED_FIFO priority for the nodes, if requested.
     pub fifo: Option<i32>,
@@ -104,7 +68,7 @@ pub struct Placement {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct RunSpec {
     /// The iceoryx2 domain of the run.
-    pub domain: crate::domain::Domain,
+    pub domain: Domain,
     /// Pacing mode.
     pub mode: Mode,
     /// The control law.
@@ -125,20 +89,20 @@ impl RunSpec {
     /// The scenario of the run. Fails if it does not parse.
     pub fn scenario(&self) -> Result<Scenario> {
         Scenario::parse(&self.scenario_toml, "<run spec>", &[])
-            .map_err(|e| IpcError::Spec(e.to_string()))
+            .map_err(|source| IpcError::Scenario { source })
     }
 
     /// Read a spec written by [`RunSpec::write`].
     pub fn read(path: &Path) -> Result<Self> {
         let text = std::fs::read_to_string(path)
             .map_err(|e| IpcError::io(format!("reading {}", path.display()), e))?;
-        serde_json::from_str(&text).map_err(|e| IpcError::Spec(format!("{}: {e}", path.display())))
+        serde_json::from_str(&text).map_err(|e| IpcError::json(format!("{}", path.display()), e))
     }
 
     /// Write as JSON to `path`.
     pub fn write(&self, path: &Path) -> Result<()> {
         let text = serde_json::to_string_pretty(self)
-            .map_err(|e| IpcError::Spec(format!("cannot serialize: {e}")))?;
+            .map_err(|e| IpcError::json("serializing the run spec", e))?;
         std::fs::write(path, text)
             .map_err(|e| IpcError::io(format!("writing {}", path.display()), e))
     }

@@ -5,7 +5,8 @@
 mod common;
 
 use amsim_controller::ControllerKind;
-use amsim_ipc::spec::{Mode, Role};
+use amsim_ipc::spec::Mode;
+use amsim_ipc::Role;
 use common::*;
 
 /// Row bytes of the binary log (for "the run is under way").

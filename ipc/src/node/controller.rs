@@ -1,115 +1,154 @@
 //! The controller node: measurement and estimates in, command out (MODEL.md §7 step 3), with
 //! exactly the calls the in-process loop makes (`reference.at(t)`, then
 //! `law.compute(meas, estimates, reference)`).
+//!
+//! Its input is a pair: the observer's estimate of sample k (which wakes it) and the plant's
+//! measurement of the same sample (kept in a small ring by sample index).
 
-use super::Context;
+use super::context::Context;
+use super::event_loop::{Flow, Node};
 use crate::clock::now_ns;
 use crate::error::{IpcError, Result};
 use crate::payload::{CommandMsg, EstimateMsg, MeasurementMsg};
+use crate::role::Role;
 use crate::services::{Intake, Outlet, COMMAND, ESTIMATE, MEASUREMENT};
-use crate::spec::{Mode, Role};
+use crate::spec::Mode;
 use amsim_controller::closed_loop::ControllerOutput;
 use amsim_controller::ControllerStack;
-use std::time::Instant;
+use std::collections::VecDeque;
+use std::time::{Duration, Instant};
 
 /// Measurements kept while their estimates are on the way.
 const RING: usize = 16;
 
-/// Run the controller until the orchestrator stops it or its watchdog fires.
-pub fn run(ctx: &mut Context) -> Result<()> {
-    let meas_in = Intake::<MeasurementMsg>::open(&ctx.node, MEASUREMENT)?;
-    let est_in = Intake::<EstimateMsg>::open(&ctx.node, ESTIMATE)?;
-    let outlet = Outlet::<CommandMsg>::open(&ctx.node, COMMAND)?;
-    let mut stack = ControllerStack::new(&ctx.scenario, ctx.spec.controller);
-    if ctx.handshake()?.is_none() {
-        return Ok(());
+/// The estimate of a sample, the measurement of the same sample, and when the controller
+/// took the estimate (ns).
+pub type Matched = (MeasurementMsg, EstimateMsg, u64);
+
+/// The controller role.
+pub struct ControllerNode {
+    meas_in: Intake<MeasurementMsg>,
+    est_in: Intake<EstimateMsg>,
+    outlet: Outlet<CommandMsg>,
+    stack: ControllerStack,
+    lockstep: bool,
+    watchdog: Duration,
+    ring: [Option<MeasurementMsg>; RING],
+    pending: VecDeque<EstimateMsg>,
+    /// Realtime: estimates dropped because a newer one was there, or their measurement was.
+    skipped: u64,
+}
+
+impl Node for ControllerNode {
+    const ROLE: Role = Role::Controller;
+    const WAITING_FOR: &'static str = "estimate from the observer";
+    type Input = Matched;
+
+    fn open(ctx: &Context) -> Result<Self> {
+        let meas_in = Intake::<MeasurementMsg>::open(&ctx.node, MEASUREMENT)?;
+        let est_in = Intake::<EstimateMsg>::open(&ctx.node, ESTIMATE)?;
+        let outlet = Outlet::<CommandMsg>::open(&ctx.node, COMMAND)?;
+        // The one call into the controller crate to build the role's state.
+        let stack = ControllerStack::new(&ctx.scenario, ctx.spec.controller);
+        Ok(Self {
+            meas_in,
+            est_in,
+            outlet,
+            stack,
+            lockstep: ctx.spec.mode == Mode::Lockstep,
+            watchdog: ctx.watchdog(),
+            ring: [None; RING],
+            pending: VecDeque::with_capacity(RING),
+            skipped: 0,
+        })
     }
-    let lockstep = ctx.spec.mode == Mode::Lockstep;
-    let watchdog = ctx.watchdog();
-    let mut ring: [Option<MeasurementMsg>; RING] = [None; RING];
-    let mut pending: Vec<EstimateMsg> = Vec::with_capacity(RING);
-    let mut last_input = Instant::now();
-    let mut done = 0;
-    let mut skipped = 0u64;
-    let drain = |ring: &mut [Option<MeasurementMsg>; RING]| -> Result<()> {
-        while let Some(m) = meas_in.take()? {
-            ring[(m.k % RING as u64) as usize] = Some(m);
+
+    fn poll(&mut self) -> Result<Option<Matched>> {
+        loop {
+            self.drain()?;
+            if self.pending.is_empty() {
+                while let Some(e) = self.est_in.take()? {
+                    self.pending.push_back(e);
+                }
+                if !self.lockstep && self.pending.len() > 1 {
+                    // Realtime: only the newest estimate matters; older ones are already late.
+                    self.skipped += self.pending.len() as u64 - 1;
+                    self.pending.drain(..self.pending.len() - 1);
+                }
+            }
+            let Some(est) = self.pending.pop_front() else {
+                return Ok(None);
+            };
+            let recv = now_ns();
+            match self.measurement_of(&est)? {
+                Some(m) => return Ok(Some((m, est, recv))),
+                None => self.skipped += 1,
+            }
+        }
+    }
+
+    fn on_input(&mut self, (m, est, recv): Matched) -> Result<Flow> {
+        let meas = m.measurement();
+        let estimates = est.estimates();
+        // The calls into the controller crate per sample (as the in-process loop makes them).
+        let reference = self.stack.reference.at(meas.t);
+        let (command, diagnostics) = self.stack.law.compute(&meas, &estimates, &reference);
+        let out = ControllerOutput {
+            reference,
+            estimates,
+            command,
+            diagnostics,
+        };
+        let mut msg = CommandMsg::new(est.k, est.t, &out, &est);
+        msg.ctl_recv_ns = recv;
+        msg.sent_ns = now_ns();
+        self.outlet.send(msg)?;
+        Ok(Flow::next(est.k + 1))
+    }
+
+    fn on_stop(&mut self, _done: u64) -> Result<()> {
+        if self.skipped > 0 {
+            tracing::info!(skipped = self.skipped, "controller skipped stale estimates");
         }
         Ok(())
-    };
-    loop {
-        drain(&mut ring)?;
-        pending.clear();
-        while let Some(e) = est_in.take()? {
-            pending.push(e);
+    }
+}
+
+impl ControllerNode {
+    /// Move the arrived measurements into the ring.
+    fn drain(&mut self) -> Result<()> {
+        while let Some(m) = self.meas_in.take()? {
+            self.ring[(m.k % RING as u64) as usize] = Some(m);
         }
-        if !lockstep && pending.len() > 1 {
-            // Realtime: only the newest estimate matters; older ones are already late.
-            skipped += pending.len() as u64 - 1;
-            pending.drain(..pending.len() - 1);
+        Ok(())
+    }
+
+    /// The measurement of the estimate's sample. Realtime: `None` if it is not there (the
+    /// estimate is skipped). Lockstep: it must come — the plant hands a measurement to its
+    /// subscribers one after the other, so the observer's estimate can overtake the
+    /// controller's copy (seen once in 200 000 samples). That copy is in flight and no
+    /// wake-up announces it: yield to the plant until it lands, bounded by the watchdog.
+    fn measurement_of(&mut self, est: &EstimateMsg) -> Result<Option<MeasurementMsg>> {
+        let slot = (est.k % RING as u64) as usize;
+        let matches = |ring: &[Option<MeasurementMsg>; RING]| ring[slot].filter(|m| m.k == est.k);
+        if matches(&self.ring).is_none() {
+            self.drain()?; // the measurement may have landed after the first drain
         }
-        for est in &pending {
-            let recv = now_ns();
-            let slot = (est.k % RING as u64) as usize;
-            if ring[slot].is_none_or(|m| m.k != est.k) {
-                drain(&mut ring)?; // the measurement may have landed after the first drain
+        if self.lockstep && matches(&self.ring).is_none() {
+            let since = Instant::now();
+            while matches(&self.ring).is_none() && since.elapsed() < self.watchdog {
+                std::thread::yield_now();
+                self.drain()?;
             }
-            if lockstep && ring[slot].is_none_or(|m| m.k != est.k) {
-                // The plant hands a measurement to its subscribers one after the other, so the
-                // observer's estimate can overtake the controller's copy (seen once in
-                // 200 000 samples). That copy is in flight and no wake-up announces it: yield
-                // to the plant until it lands, bounded by the watchdog.
-                let since = Instant::now();
-                while ring[slot].is_none_or(|m| m.k != est.k) && since.elapsed() < watchdog {
-                    std::thread::yield_now();
-                    drain(&mut ring)?;
-                }
+            if matches(&self.ring).is_none() {
+                return Err(IpcError::Watchdog {
+                    role: Role::Controller,
+                    waiting_for: "the measurement that matches the observer's estimate",
+                    timeout_ms: self.watchdog.as_millis() as u64,
+                    after: est.k,
+                });
             }
-            let Some(m) = ring[slot].filter(|m| m.k == est.k) else {
-                if lockstep {
-                    return Err(IpcError::Watchdog {
-                        role: Role::Controller,
-                        waiting_for: "the measurement that matches the observer's estimate",
-                        timeout_ms: watchdog.as_millis() as u64,
-                        after: est.k,
-                    });
-                }
-                skipped += 1;
-                continue;
-            };
-            let meas = m.measurement();
-            let estimates = est.estimates();
-            let reference = stack.reference.at(meas.t);
-            let (command, diagnostics) = stack.law.compute(&meas, &estimates, &reference);
-            let out = ControllerOutput {
-                reference,
-                estimates,
-                command,
-                diagnostics,
-            };
-            let mut msg = CommandMsg::new(est.k, est.t, &out, est);
-            msg.ctl_recv_ns = recv;
-            msg.sent_ns = now_ns();
-            outlet.send(msg)?;
-            done = est.k + 1;
-            ctx.set_done(done);
-            last_input = Instant::now();
         }
-        if ctx.should_stop() {
-            if skipped > 0 {
-                tracing::info!(skipped, "controller skipped stale estimates");
-            }
-            return Ok(());
-        }
-        let silent = last_input.elapsed();
-        if silent >= watchdog {
-            return Err(IpcError::Watchdog {
-                role: Role::Controller,
-                waiting_for: "estimate from the observer",
-                timeout_ms: watchdog.as_millis() as u64,
-                after: done,
-            });
-        }
-        ctx.inbox.wait(watchdog - silent)?;
+        Ok(matches(&self.ring))
     }
 }

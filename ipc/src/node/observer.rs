@@ -1,55 +1,57 @@
 //! The observer node: measurement in, estimates out (MODEL.md §7 step 2), with exactly the
 //! call the in-process loop makes (`Observer::update(meas, applied)`).
 
-use super::Context;
+use super::context::Context;
+use super::event_loop::{Flow, Node};
 use crate::clock::now_ns;
-use crate::error::{IpcError, Result};
+use crate::error::Result;
 use crate::payload::{EstimateMsg, MeasurementMsg};
+use crate::role::Role;
 use crate::services::{Intake, Outlet, ESTIMATE, MEASUREMENT};
-use crate::spec::Role;
+use amsim_controller::observer::Observer;
 use amsim_controller::ControllerStack;
-use std::time::Instant;
 
-/// Run the observer until the orchestrator stops it or its watchdog fires.
-pub fn run(ctx: &mut Context) -> Result<()> {
-    let intake = Intake::<MeasurementMsg>::open(&ctx.node, MEASUREMENT)?;
-    let outlet = Outlet::<EstimateMsg>::open(&ctx.node, ESTIMATE)?;
-    let mut observer = ControllerStack::new(&ctx.scenario, ctx.spec.controller).observer;
-    if ctx.handshake()?.is_none() {
-        return Ok(());
+/// The observer role.
+pub struct ObserverNode {
+    intake: Intake<MeasurementMsg>,
+    outlet: Outlet<EstimateMsg>,
+    observer: Observer,
+}
+
+impl Node for ObserverNode {
+    const ROLE: Role = Role::Observer;
+    const WAITING_FOR: &'static str = "measurement from the plant";
+    type Input = MeasurementMsg;
+
+    fn open(ctx: &Context) -> Result<Self> {
+        let intake = Intake::<MeasurementMsg>::open(&ctx.node, MEASUREMENT)?;
+        let outlet = Outlet::<EstimateMsg>::open(&ctx.node, ESTIMATE)?;
+        // The one call into the controller crate to build the role's state.
+        let observer = ControllerStack::new(&ctx.scenario, ctx.spec.controller).observer;
+        Ok(Self {
+            intake,
+            outlet,
+            observer,
+        })
     }
-    let watchdog = ctx.watchdog();
-    let mut last_input = Instant::now();
-    let mut done = 0;
-    loop {
-        while let Some(m) = intake.take()? {
-            let recv = now_ns();
-            let est = observer.update(&m.measurement(), &m.applied.into());
-            outlet.send(EstimateMsg {
-                k: m.k,
-                t: m.t,
-                d_m: est.d_m,
-                l: est.l,
-                meas_sent_ns: m.sent_ns,
-                obs_recv_ns: recv,
-                sent_ns: now_ns(),
-            })?;
-            done = m.k + 1;
-            ctx.set_done(done);
-            last_input = Instant::now();
-        }
-        if ctx.should_stop() {
-            return Ok(());
-        }
-        let silent = last_input.elapsed();
-        if silent >= watchdog {
-            return Err(IpcError::Watchdog {
-                role: Role::Observer,
-                waiting_for: "measurement from the plant",
-                timeout_ms: watchdog.as_millis() as u64,
-                after: done,
-            });
-        }
-        ctx.inbox.wait(watchdog - silent)?;
+
+    fn poll(&mut self) -> Result<Option<MeasurementMsg>> {
+        self.intake.take()
+    }
+
+    fn on_input(&mut self, m: MeasurementMsg) -> Result<Flow> {
+        let recv = now_ns();
+        // The one call into the controller crate per sample.
+        let est = self.observer.update(&m.measurement(), &m.applied.into());
+        self.outlet.send(EstimateMsg {
+            k: m.k,
+            t: m.t,
+            d_m: est.d_m,
+            l: est.l,
+            meas_sent_ns: m.sent_ns,
+            obs_recv_ns: recv,
+            sent_ns: now_ns(),
+        })?;
+        Ok(Flow::next(m.k + 1))
     }
 }

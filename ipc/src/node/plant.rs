@@ -4,340 +4,226 @@
 //! command that has not arrived `deadline` after the release is not waited for: the plant holds
 //! the last command, counts a miss and moves on.
 
-use super::Context;
+use super::context::Context;
+use super::event_loop::{Flow, Node};
+use super::plant_report::{Hists, PlantReport};
 use crate::clock::{self, now_ns};
 use crate::error::{IpcError, Result};
 use crate::log::AsyncLog;
 use crate::payload::{CommandMsg, MeasurementMsg, WireCommand};
+use crate::role::Role;
 use crate::services::{Intake, Outlet, COMMAND, MEASUREMENT};
-use crate::spec::{Mode, Role};
-use crate::stats::{Latency, Summary};
+use crate::spec::{Mode, Timing};
 use amsim_controller::closed_loop::{assemble_sample, ControllerOutput, PlantStack};
-use amsim_controller::signals::Command;
 use amsim_controller::Divergence;
-use serde::{Deserialize, Serialize};
-use std::time::Duration;
+use std::path::PathBuf;
 
 /// How long after go the realtime clock starts (the other nodes are already waiting).
 const REALTIME_LEAD_NS: u64 = 5_000_000;
 /// Missed sample indices listed in the report.
 const LISTED_MISSES: usize = 50;
 
-/// Latency distributions of one run, µs.
-#[derive(Debug, Clone, Default, Serialize, Deserialize)]
-pub struct Latencies {
-    /// Measurement published → command received by the plant (the full loop).
-    pub sensor_to_actuator: Summary,
-    /// Hop plant → observer (publish to wake-up).
-    pub plant_to_observer: Summary,
-    /// Observer wake-up → estimate published.
-    pub observer_compute: Summary,
-    /// Hop observer → controller.
-    pub observer_to_controller: Summary,
-    /// Controller wake-up → command published.
-    pub controller_compute: Summary,
-    /// Hop controller → plant.
-    pub controller_to_plant: Summary,
-    /// Realtime: how late the plant woke for each release.
-    pub release_jitter: Summary,
+/// The plant role. The log and the report are written in every case (end, divergence, stop,
+/// watchdog).
+pub struct PlantNode {
+    outlet: Outlet<MeasurementMsg>,
+    intake: Intake<CommandMsg>,
+    log: AsyncLog,
+    plant: PlantStack,
+    intervals: u64,
+    mode: Mode,
+    timing: Timing,
+    report_path: PathBuf,
+    report: PlantReport,
+    hists: Hists,
+    /// The sample under way.
+    k: u64,
+    /// The controller output applied over the current interval (lockstep: the last command;
+    /// realtime: the last command that arrived in time).
+    held: ControllerOutput,
+    /// Realtime: the release time of sample 0, ns.
+    t0: u64,
+    /// When the loop started (after go), ns; `None` before.
+    started: Option<u64>,
+    divergence: Option<Divergence>,
 }
 
-/// What the plant reports at the end of a run (`plant-report.json`, merged into `run.json`).
-#[derive(Debug, Clone, Default, Serialize, Deserialize)]
-pub struct PlantReport {
-    /// Rows a complete run logs (N + 1).
-    pub samples_planned: u64,
-    /// Rows logged.
-    pub rows_logged: u64,
-    /// Whether every planned sample was logged.
-    pub completed: bool,
-    /// The divergence that ended the run, if any.
-    pub divergence: Option<String>,
-    /// The failure that ended the run, if any.
-    pub failure: Option<String>,
-    /// Realtime: samples whose command missed its deadline (the last command was held).
-    pub deadline_misses: u64,
-    /// Realtime: the first missed sample indices.
-    pub missed_samples: Vec<u64>,
-    /// Realtime: commands that arrived after their deadline (discarded).
-    pub late_commands: u64,
-    /// Wall time from the first to the last sample, s.
-    pub loop_seconds: f64,
-    /// Samples per second of wall time.
-    pub samples_per_second: f64,
-    /// Latency distributions.
-    pub latency: Latencies,
-}
+impl Node for PlantNode {
+    const ROLE: Role = Role::Plant;
+    const WAITING_FOR: &'static str = "command from the controller";
+    type Input = CommandMsg;
 
-#[derive(Default)]
-struct Hists {
-    s2a: Latency,
-    p2o: Latency,
-    obs: Latency,
-    o2c: Latency,
-    ctl: Latency,
-    c2p: Latency,
-    jitter: Latency,
-}
-
-impl Hists {
-    #[inline]
-    fn record(&mut self, c: &CommandMsg, recv: u64) {
-        let [meas_sent, obs_recv, est_sent] = c.chain_ns;
-        self.s2a.record_span(meas_sent, recv);
-        self.p2o.record_span(meas_sent, obs_recv);
-        self.obs.record_span(obs_recv, est_sent);
-        self.o2c.record_span(est_sent, c.ctl_recv_ns);
-        self.ctl.record_span(c.ctl_recv_ns, c.sent_ns);
-        self.c2p.record_span(c.sent_ns, recv);
-    }
-
-    fn summary(&self) -> Latencies {
-        Latencies {
-            sensor_to_actuator: self.s2a.summary(),
-            plant_to_observer: self.p2o.summary(),
-            observer_compute: self.obs.summary(),
-            observer_to_controller: self.o2c.summary(),
-            controller_compute: self.ctl.summary(),
-            controller_to_plant: self.c2p.summary(),
-            release_jitter: self.jitter.summary(),
-        }
-    }
-}
-
-/// Run the plant to the end of the scenario (or divergence, stop, watchdog). The log and the
-/// report are written in every case.
-pub fn run(ctx: &mut Context) -> Result<()> {
-    let outlet = Outlet::<MeasurementMsg>::open(&ctx.node, MEASUREMENT)?;
-    let intake = Intake::<CommandMsg>::open(&ctx.node, COMMAND)?;
-    let mut log = AsyncLog::create(&ctx.spec.log_path)?;
-    let mut plant = PlantStack::new(&ctx.scenario);
-    let intervals = ctx.scenario.intervals();
-    let mut report = PlantReport {
-        samples_planned: intervals + 1,
-        ..PlantReport::default()
-    };
-    let Some(_go) = ctx.handshake()? else {
-        report.failure = Some("stopped before the first sample".into());
-        write_report(ctx, &report)?;
-        return Err(IpcError::Stopped {
-            role: Role::Plant,
-            after: 0,
-        });
-    };
-    clock::tighten_timer_slack();
-    let mut hists = Hists::default();
-    let started = now_ns();
-    let result = match ctx.spec.mode {
-        Mode::Lockstep => lockstep(
-            ctx, &outlet, &intake, &mut plant, &mut log, &mut hists, intervals,
-        ),
-        Mode::Realtime => realtime(
-            ctx,
-            &outlet,
-            &intake,
-            &mut plant,
-            &mut log,
-            &mut hists,
+    fn open(ctx: &Context) -> Result<Self> {
+        let outlet = Outlet::<MeasurementMsg>::open(&ctx.node, MEASUREMENT)?;
+        let intake = Intake::<CommandMsg>::open(&ctx.node, COMMAND)?;
+        let log = AsyncLog::create(&ctx.spec.log_path)?;
+        let plant = PlantStack::new(&ctx.scenario);
+        let intervals = ctx.scenario.intervals();
+        Ok(Self {
+            outlet,
+            intake,
+            log,
+            plant,
             intervals,
-            &mut report,
-        ),
-    };
-    let elapsed = (now_ns() - started) as f64 * 1e-9;
-    let flushed = log.finish();
-    report.rows_logged = log.rows();
-    report.completed = report.rows_logged == report.samples_planned;
-    report.loop_seconds = elapsed;
-    report.samples_per_second = report.rows_logged as f64 / elapsed.max(1e-9);
-    report.latency = hists.summary();
-    let result = match result {
-        Ok(Some(d)) => {
-            report.divergence = Some(d.to_string());
-            Ok(())
-        }
-        Ok(None) => Ok(()),
-        Err(e) => {
-            report.failure = Some(e.to_string());
-            Err(e)
-        }
-    };
-    if let Err(e) = &flushed {
-        report.failure.get_or_insert_with(|| e.to_string());
+            mode: ctx.spec.mode,
+            timing: ctx.spec.timing,
+            report_path: ctx.spec.report_path.clone(),
+            report: PlantReport {
+                samples_planned: intervals + 1,
+                ..PlantReport::default()
+            },
+            hists: Hists::default(),
+            k: 0,
+            held: ControllerOutput::default(),
+            t0: 0,
+            started: None,
+            divergence: None,
+        })
     }
-    write_report(ctx, &report)?;
-    result.and(flushed)
-}
 
-fn write_report(ctx: &Context, report: &PlantReport) -> Result<()> {
-    let path = &ctx.spec.report_path;
-    let text = serde_json::to_string_pretty(report)
-        .map_err(|e| IpcError::Spec(format!("cannot serialize the plant report: {e}")))?;
-    std::fs::write(path, text).map_err(|e| IpcError::io(format!("writing {}", path.display()), e))
-}
-
-/// Publish the measurement of sample `k` (with the command held over the previous interval).
-#[inline]
-fn publish(
-    outlet: &Outlet<MeasurementMsg>,
-    plant: &PlantStack,
-    k: u64,
-    applied: &Command,
-) -> Result<()> {
-    let meas = plant.measure(k);
-    outlet.send(MeasurementMsg {
-        k,
-        t: meas.t,
-        state: meas.state.0,
-        force: meas.force,
-        applied: WireCommand::from(*applied),
-        sent_ns: now_ns(),
-    })
-}
-
-/// Log sample `k` and integrate past it (the in-process loop's `finish`).
-#[inline]
-fn log_and_advance(
-    plant: &mut PlantStack,
-    log: &mut AsyncLog,
-    k: u64,
-    intervals: u64,
-    out: &ControllerOutput,
-) -> Result<Option<Divergence>> {
-    let meas = plant.measure(k);
-    let truth = plant.truth(k);
-    log.push(&assemble_sample(plant.plant.params(), &meas, &truth, out));
-    if k < intervals {
-        if let Err(d) = plant.advance(k, &out.command) {
-            return Ok(Some(d));
-        }
-    } else if let Err(d) = plant.check_command(k, &out.command) {
-        return Ok(Some(d));
+    fn start(&mut self) -> Result<Flow> {
+        clock::tighten_timer_slack();
+        let now = now_ns();
+        self.started = Some(now);
+        self.t0 = now + REALTIME_LEAD_NS;
+        self.begin(0)
     }
-    Ok(None)
-}
 
-fn lockstep(
-    ctx: &mut Context,
-    outlet: &Outlet<MeasurementMsg>,
-    intake: &Intake<CommandMsg>,
-    plant: &mut PlantStack,
-    log: &mut AsyncLog,
-    hists: &mut Hists,
-    intervals: u64,
-) -> Result<Option<Divergence>> {
-    let watchdog = ctx.watchdog();
-    let mut applied = Command::default();
-    for k in 0..=intervals {
-        publish(outlet, plant, k, &applied)?;
-        ctx.set_done(k + 1);
-        let waited_since = std::time::Instant::now();
-        let cmd = loop {
-            if let Some(c) = intake.take()? {
-                if c.k == k {
-                    break c;
-                }
-                continue;
+    /// The command of the current sample (lockstep: older ones are skipped; realtime: they
+    /// are late and counted).
+    fn poll(&mut self) -> Result<Option<CommandMsg>> {
+        while let Some(c) = self.intake.take()? {
+            if c.k == self.k {
+                self.hists.record(&c, now_ns());
+                return Ok(Some(c));
             }
-            if ctx.should_stop() {
-                return Err(IpcError::Stopped {
-                    role: Role::Plant,
-                    after: k,
-                });
+            if self.mode == Mode::Realtime {
+                self.report.late_commands += 1;
             }
-            let waited = waited_since.elapsed();
-            if waited >= watchdog {
-                return Err(IpcError::Watchdog {
-                    role: Role::Plant,
-                    waiting_for: "command from the controller",
-                    timeout_ms: watchdog.as_millis() as u64,
-                    after: k,
-                });
-            }
-            ctx.inbox.wait(watchdog - waited)?;
+        }
+        Ok(None)
+    }
+
+    fn on_input(&mut self, c: CommandMsg) -> Result<Flow> {
+        self.held = c.output();
+        self.end_sample()
+    }
+
+    /// Realtime: the command missed its deadline; hold the last one.
+    fn on_deadline(&mut self, _done: u64) -> Result<Flow> {
+        self.count_miss();
+        self.end_sample()
+    }
+
+    fn on_stop(&mut self, _done: u64) -> Result<()> {
+        Err(IpcError::Stopped {
+            role: Role::Plant,
+            after: self.k,
+        })
+    }
+
+    fn finish(mut self, result: Result<()>) -> Result<()> {
+        let Some(started) = self.started else {
+            self.report.failure = Some(match &result {
+                Err(IpcError::Stopped { .. }) => "stopped before the first sample".into(),
+                Err(e) => e.to_string(),
+                Ok(()) => "ended before the first sample".into(),
+            });
+            self.write_report()?;
+            return result;
         };
-        hists.record(&cmd, now_ns());
-        let out = cmd.output();
-        if let Some(d) = log_and_advance(plant, log, k, intervals, &out)? {
-            return Ok(Some(d));
+        if self.mode == Mode::Realtime && matches!(result, Err(IpcError::Watchdog { .. })) {
+            // The watchdog fired as the sample's deadline passed: that sample missed it too.
+            self.count_miss();
         }
-        applied = out.command;
+        let elapsed = (now_ns() - started) as f64 * 1e-9;
+        let flushed = self.log.finish();
+        let report = &mut self.report;
+        report.rows_logged = self.log.rows();
+        report.completed = report.rows_logged == report.samples_planned;
+        report.loop_seconds = elapsed;
+        report.samples_per_second = report.rows_logged as f64 / elapsed.max(1e-9);
+        report.latency = self.hists.summary();
+        report.divergence = self.divergence.as_ref().map(|d| d.to_string());
+        if let Err(e) = &result {
+            report.failure = Some(e.to_string());
+        }
+        if let Err(e) = &flushed {
+            report.failure.get_or_insert_with(|| e.to_string());
+        }
+        self.write_report()?;
+        result.and(flushed)
     }
-    Ok(None)
 }
 
-#[allow(clippy::too_many_arguments)]
-fn realtime(
-    ctx: &mut Context,
-    outlet: &Outlet<MeasurementMsg>,
-    intake: &Intake<CommandMsg>,
-    plant: &mut PlantStack,
-    log: &mut AsyncLog,
-    hists: &mut Hists,
-    intervals: u64,
-    report: &mut PlantReport,
-) -> Result<Option<Divergence>> {
-    let period = ctx.spec.timing.period_ns;
-    let deadline = ctx.spec.timing.deadline_ns;
-    let watchdog = ctx.spec.timing.watchdog_ns;
-    let t0 = now_ns() + REALTIME_LEAD_NS;
-    let mut held = ControllerOutput::default();
-    let mut last_command_at = t0;
-    for k in 0..=intervals {
-        let release = t0 + k * period;
-        clock::sleep_until(release);
-        hists.jitter.record_span(release, now_ns());
-        publish(outlet, plant, k, &held.command)?;
-        ctx.set_done(k + 1);
-        let due = release + deadline;
-        let mut got = None;
-        loop {
-            while let Some(c) = intake.take()? {
-                if c.k == k {
-                    let recv = now_ns();
-                    hists.record(&c, recv);
-                    got = Some(c);
-                } else {
-                    report.late_commands += 1;
-                }
+impl PlantNode {
+    /// Release sample `k` (realtime: at its time) and publish its measurement, with the
+    /// command held over the previous interval.
+    fn begin(&mut self, k: u64) -> Result<Flow> {
+        self.k = k;
+        let due_ns = match self.mode {
+            Mode::Lockstep => None,
+            Mode::Realtime => {
+                let release = self.t0 + k * self.timing.period_ns;
+                clock::sleep_until(release);
+                self.hists.jitter.record_span(release, now_ns());
+                Some(release + self.timing.deadline_ns)
             }
-            if got.is_some() {
-                break;
-            }
-            if ctx.should_stop() {
-                return Err(IpcError::Stopped {
-                    role: Role::Plant,
-                    after: k,
-                });
-            }
-            let now = now_ns();
-            if now >= due {
-                break;
-            }
-            ctx.inbox.wait(Duration::from_nanos(due - now))?;
+        };
+        let meas = self.plant.measure(k);
+        self.outlet.send(MeasurementMsg {
+            k,
+            t: meas.t,
+            state: meas.state.0,
+            force: meas.force,
+            applied: WireCommand::from(self.held.command),
+            sent_ns: now_ns(),
+        })?;
+        Ok(Flow::Next {
+            done: k + 1,
+            due_ns,
+        })
+    }
+
+    /// Log the current sample with the held output and integrate past it (the in-process
+    /// loop's `finish`); then begin the next sample, or finish.
+    fn end_sample(&mut self) -> Result<Flow> {
+        let (k, out) = (self.k, self.held);
+        let meas = self.plant.measure(k);
+        let truth = self.plant.truth(k);
+        self.log.push(&assemble_sample(
+            self.plant.plant.params(),
+            &meas,
+            &truth,
+            &out,
+        ));
+        let step = if k < self.intervals {
+            self.plant.advance(k, &out.command)
+        } else {
+            self.plant.check_command(k, &out.command)
+        };
+        if let Err(d) = step {
+            self.divergence = Some(d);
+            return Ok(Flow::Finished);
         }
-        match got {
-            Some(c) => {
-                held = c.output();
-                last_command_at = now_ns();
-            }
-            None => {
-                report.deadline_misses += 1;
-                if report.missed_samples.len() < LISTED_MISSES {
-                    report.missed_samples.push(k);
-                }
-                if now_ns().saturating_sub(last_command_at) >= watchdog {
-                    return Err(IpcError::Watchdog {
-                        role: Role::Plant,
-                        waiting_for: "command from the controller",
-                        timeout_ms: watchdog / 1_000_000,
-                        after: k,
-                    });
-                }
-            }
+        if k == self.intervals {
+            return Ok(Flow::Finished);
         }
-        if let Some(d) = log_and_advance(plant, log, k, intervals, &held)? {
-            return Ok(Some(d));
+        self.begin(k + 1)
+    }
+
+    fn count_miss(&mut self) {
+        self.report.deadline_misses += 1;
+        if self.report.missed_samples.len() < LISTED_MISSES {
+            self.report.missed_samples.push(self.k);
         }
     }
-    Ok(None)
+
+    fn write_report(&self) -> Result<()> {
+        let path = &self.report_path;
+        let text = serde_json::to_string_pretty(&self.report)
+            .map_err(|e| IpcError::json("serializing the plant report", e))?;
+        std::fs::write(path, text)
+            .map_err(|e| IpcError::io(format!("writing {}", path.display()), e))
+    }
 }

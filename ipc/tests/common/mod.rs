@@ -6,7 +6,8 @@
 use amsim_controller::sample::Sample;
 use amsim_controller::{simulate, ControllerKind, Scenario};
 use amsim_ipc::domain::Domain;
-use amsim_ipc::spec::{Mode, Placement, Role, Timing};
+use amsim_ipc::spec::{Mode, Placement, Timing};
+use amsim_ipc::Role;
 use amsim_ipc::RunOptions;
 use std::path::{Path, PathBuf};
 use std::time::Duration;

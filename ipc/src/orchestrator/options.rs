@@ -1,0 +1,32 @@
+//! What to run (`RunOptions`) and the orchestrator's fixed timing.
+
+use crate::spec::{Mode, Placement, Timing};
+use amsim_controller::{ControllerKind, Scenario};
+use std::path::PathBuf;
+use std::time::Duration;
+
+/// How often the orchestrator looks at its children.
+pub const POLL: Duration = Duration::from_millis(2);
+/// How long stopped nodes get to exit before they are killed.
+pub const STOP_GRACE: Duration = Duration::from_secs(3);
+
+/// What to run.
+#[derive(Debug, Clone)]
+pub struct RunOptions {
+    /// Pacing mode.
+    pub mode: Mode,
+    /// The control law.
+    pub controller: ControllerKind,
+    /// The scenario.
+    pub scenario: Scenario,
+    /// Where the run's scratch files go (a subdirectory is created and removed).
+    pub out_dir: PathBuf,
+    /// Timing (realtime period, deadline, watchdog).
+    pub timing: Timing,
+    /// CPU placement and scheduling of the nodes.
+    pub placement: Placement,
+    /// The executable that runs a node as `<exe> node <role> --spec <file>`.
+    pub exe: PathBuf,
+    /// How long the nodes get to become ready.
+    pub handshake_timeout: Duration,
+}
