@@ -35,7 +35,8 @@ pub struct IpcArgs {
     /// (under ten minutes).
     #[arg(long)]
     pub quick: bool,
-    /// Output directory (runs.csv, machine.json, table.txt, PNG plots).
+    /// Output directory (runs.csv, machine.json, table.txt, PNG plots drawn by
+    /// [`crate::plots_bench`]).
     #[arg(long, short, default_value = "out/bench-ipc")]
     pub out: PathBuf,
     /// Only these transports (comma-separated: iox-poll, iox-event, iox-waitset, iox-reqres,
@@ -81,8 +82,8 @@ fn ipc(args: &IpcArgs) -> Result<ExitCode> {
     let report = suite::run(&opts, |i, n, r| {
         let what = match &r.status {
             Status::Ok => "ok".to_string(),
-            Status::NotApplicable(_) => "n/a".to_string(),
-            Status::Failed(e) => format!("FAILED: {e}"),
+            Status::NotApplicable { .. } => "n/a".to_string(),
+            Status::Failed { reason } => format!("FAILED: {reason}"),
         };
         eprintln!(
             "[{}/{n}] {} ({:.1} s) {what}",
@@ -91,6 +92,7 @@ fn ipc(args: &IpcArgs) -> Result<ExitCode> {
             r.elapsed_s
         );
     })?;
+    crate::plots_bench::write_all(&args.out, &report.results)?;
     print!("{}", report.table);
     println!("outputs written to {}", args.out.display());
     let failed = report.failures();

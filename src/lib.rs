@@ -7,6 +7,7 @@ pub mod bench_cli;
 pub mod csv;
 pub mod ipc_cli;
 pub mod plots;
+pub mod plots_bench;
 pub mod scenario_source;
 pub mod study;
 pub mod sweep;

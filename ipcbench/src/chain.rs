@@ -8,20 +8,19 @@
 //! not run the estimator or the control law: this measures the transport of the loop, not
 //! its arithmetic. One-way hop latencies come from the timestamps the payloads carry.
 
-use crate::cpu::process_cpu_ns;
 use crate::error::{BenchError, Result};
 use crate::pingpong::{PingResult, HANDSHAKE_TIMEOUT, IDLE_TIMEOUT, MESSAGE_TIMEOUT};
 use crate::spec::{Case, ChainRole, EchoReport, Pacing};
 use crate::stats::{histogram, record};
 use crate::wire::{HELLO, STOP};
-use amsim_ipc::clock::{now_ns, sleep_until};
+use amsim_ipc::clock::{now_ns, process_cpu_ns, sleep_until};
 use amsim_ipc::payload::{CommandMsg, EstimateMsg, MeasurementMsg};
 use amsim_ipc::services::{create_node, Inbox, Intake, Outlet, COMMAND, ESTIMATE, MEASUREMENT};
 use hdrhistogram::Histogram;
 use std::time::{Duration, Instant};
 
 fn ice(what: &'static str) -> impl FnOnce(amsim_ipc::IpcError) -> BenchError {
-    move |e| BenchError::ice(what, e)
+    move |source| BenchError::ipc(what, source)
 }
 
 /// What the plant side measured, beyond the loop latency.

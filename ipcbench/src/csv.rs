@@ -2,7 +2,8 @@
 //! one way), CPU per message, placement obtained, and the load of the machine during the case.
 
 use crate::error::{BenchError, Result};
-use crate::runner::{CaseResult, Status};
+use crate::result::{CaseResult, Status};
+use crate::spec::Scenario;
 use crate::stats::Summary;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -58,15 +59,11 @@ pub fn to_csv(results: &[CaseResult]) -> String {
     s.push('\n');
     for r in results {
         let c = &r.case;
-        let (status, reason) = match &r.status {
-            Status::Ok => ("ok", String::new()),
-            Status::NotApplicable(w) => ("n/a", w.clone()),
-            Status::Failed(w) => ("failed", w.clone()),
-        };
+        let (status, reason) = (r.status.name(), r.status.reason());
         let kind = match c.scenario {
-            crate::spec::Scenario::PingPong(t) if t.is_iceoryx() => "iceoryx2",
-            crate::spec::Scenario::PingPong(_) => "socket",
-            crate::spec::Scenario::Chain => "iceoryx2-chain",
+            Scenario::PingPong(t) if t.is_iceoryx() => "iceoryx2",
+            Scenario::PingPong(_) => "socket",
+            Scenario::Chain => "iceoryx2-chain",
         };
         let _ = write!(
             s,
@@ -79,7 +76,7 @@ pub fn to_csv(results: &[CaseResult]) -> String {
             c.warmup,
             c.iterations,
             status,
-            field(&reason)
+            field(reason)
         );
         let opt = |h: &Option<hdrhistogram::Histogram<u64>>| h.as_ref().map(Summary::of);
         match opt(&r.rtt) {

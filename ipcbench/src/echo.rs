@@ -1,7 +1,6 @@
 //! The echo process's entry point (`amsim bench ipc-echo --spec <json>`).
 
 use crate::chain;
-use crate::cpu;
 use crate::error::{BenchError, Result};
 use crate::iox_pubsub::{self, Side};
 use crate::iox_reqres;
@@ -27,14 +26,15 @@ pub fn run(spec: &str) -> Result<EchoReport> {
     amsim_ipc::clock::tighten_timer_slack();
     iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Error);
     let spec: EchoSpec = serde_json::from_str(spec)?;
-    cpu::pin(spec.cpu)?;
+    amsim_ipc::sched::pin(spec.cpu)
+        .map_err(|e| BenchError::io(format!("sched_setaffinity({:?})", spec.cpu), e))?;
     let domain = Domain {
         prefix: spec.prefix.clone(),
         root: spec.root.clone(),
     };
     let config = domain
         .config()
-        .map_err(|e| BenchError::ice("domain config", e))?;
+        .map_err(|source| BenchError::ipc("domain config", source))?;
     let case = spec.case;
     let warmup = case.warmup;
     let mut rep = match (case.scenario, spec.role) {

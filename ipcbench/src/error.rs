@@ -1,4 +1,5 @@
-//! The errors of the benchmark library.
+//! The errors of the benchmark library (a case that does not apply is not an error: see
+//! [`crate::result::Status::NotApplicable`]).
 
 use std::path::PathBuf;
 
@@ -8,13 +9,23 @@ pub type Result<T, E = BenchError> = std::result::Result<T, E>;
 /// Why a benchmark case, the echo side or an output writer failed.
 #[derive(Debug, thiserror::Error)]
 pub enum BenchError {
-    /// An iceoryx2 call failed (`what` names the call, `message` is iceoryx2's error).
-    #[error("iceoryx2: {what}: {message}")]
+    /// An iceoryx2 call failed.
+    #[error("iceoryx2: {what}: {source}")]
     Iceoryx {
         /// The operation that failed.
         what: String,
-        /// iceoryx2's error, formatted.
-        message: String,
+        /// iceoryx2's error (downcast it to the iceoryx2 type to branch on it).
+        #[source]
+        source: amsim_ipc::error::IceoryxCause,
+    },
+    /// An `amsim-ipc` call failed (domain, services and ports of the chain).
+    #[error("{what}: {source}")]
+    Ipc {
+        /// The operation that failed.
+        what: String,
+        /// The cause.
+        #[source]
+        source: amsim_ipc::IpcError,
     },
     /// A socket or pipe operation failed.
     #[error("{what}: {source}")]
@@ -50,22 +61,25 @@ pub enum BenchError {
         /// The cause.
         source: std::io::Error,
     },
-    /// A plot could not be drawn.
-    #[error("cannot draw {}: {message}", path.display())]
-    Plot {
-        /// The file.
-        path: PathBuf,
-        /// What went wrong.
-        message: String,
-    },
 }
 
 impl BenchError {
-    /// An iceoryx2 error.
-    pub fn ice(what: impl Into<String>, e: impl std::fmt::Debug) -> Self {
+    /// An iceoryx2 error `source` met while doing `what`.
+    pub fn ice(
+        what: impl Into<String>,
+        source: impl std::error::Error + Send + Sync + 'static,
+    ) -> Self {
         Self::Iceoryx {
             what: what.into(),
-            message: format!("{e:?}"),
+            source: Box::new(source),
+        }
+    }
+
+    /// An `amsim-ipc` error met while doing `what`.
+    pub fn ipc(what: impl Into<String>, source: amsim_ipc::IpcError) -> Self {
+        Self::Ipc {
+            what: what.into(),
+            source,
         }
     }
 

@@ -11,7 +11,11 @@
 //! - [`link`], [`iox_pubsub`], [`iox_reqres`], [`sockets`]: the transports.
 //! - [`pingpong`], [`chain`]: the measuring loops; [`echo`]: the echo process.
 //! - [`runner`]: one case with its processes and cleanup; [`suite`]: a whole run.
-//! - [`stats`], [`report`], [`csv`], [`plots`], [`machine`]: results and outputs.
+//! - [`result`]: what a case produced; [`stats`], [`report`], [`csv`], [`machine`]: outputs.
+//!   The plots are drawn by the `amsim` binary (`src/plots_bench.rs`), so this library does
+//!   not depend on a plotting crate.
+//!
+//! CPU pinning and the clocks are `amsim_ipc::{sched, clock}`, the ones the nodes use.
 //!
 //! The echo process is the `amsim` binary itself (`amsim bench ipc-echo`), started through
 //! [`runner::EchoCommand`].
@@ -19,7 +23,6 @@
 #![warn(missing_docs)]
 
 pub mod chain;
-pub mod cpu;
 pub mod csv;
 pub mod echo;
 pub mod error;
@@ -29,8 +32,8 @@ pub mod link;
 pub mod machine;
 pub mod pingpong;
 pub mod plan;
-pub mod plots;
 pub mod report;
+pub mod result;
 pub mod runner;
 pub mod sockets;
 pub mod spec;
@@ -39,5 +42,6 @@ pub mod suite;
 pub mod wire;
 
 pub use error::{BenchError, Result};
-pub use runner::{run_case, CaseResult, EchoCommand, Status};
+pub use result::{CaseResult, Status};
+pub use runner::{run_case, EchoCommand};
 pub use spec::{Case, Pacing, Placement, Scenario, Transport};

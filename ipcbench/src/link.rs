@@ -7,9 +7,9 @@ use std::time::{Duration, Instant};
 /// One end of a two-process connection carrying benchmark messages of a fixed size.
 pub trait Link {
     /// Send a message with header `h` (and the case's payload size).
-    fn send(&mut self, h: &Header) -> crate::Result<()>;
+    fn send(&mut self, h: &Header) -> crate::error::Result<()>;
     /// Wait up to `timeout` for the next message; `None` if none came.
-    fn recv(&mut self, timeout: Duration) -> crate::Result<Option<Received>>;
+    fn recv(&mut self, timeout: Duration) -> crate::error::Result<Option<Received>>;
     /// Time spent serializing and deserializing since the last call, ns (0 for iceoryx2).
     fn take_serde_ns(&mut self) -> u64 {
         0
@@ -30,8 +30,8 @@ pub const POLLS_PER_YIELD: u32 = 64;
 #[inline]
 pub fn poll<T>(
     timeout: Duration,
-    mut f: impl FnMut() -> crate::Result<Option<T>>,
-) -> crate::Result<Option<T>> {
+    mut f: impl FnMut() -> crate::error::Result<Option<T>>,
+) -> crate::error::Result<Option<T>> {
     let mut start: Option<Instant> = None;
     let mut n: u32 = 0;
     loop {

@@ -55,7 +55,7 @@ impl Machine {
         Self {
             hostname: read("/proc/sys/kernel/hostname").trim().to_string(),
             cpu_model: field("model name"),
-            cpus: crate::cpu::count(),
+            cpus: amsim_ipc::sched::online_cpus(),
             kernel: read("/proc/sys/kernel/osrelease").trim().to_string(),
             virtualized: field("flags").split_whitespace().any(|f| f == "hypervisor"),
             loadavg: [0, 1, 2].map(|i| la.get(i).copied().unwrap_or(0.0)),

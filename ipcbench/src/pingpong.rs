@@ -1,13 +1,12 @@
 //! The two ends of a ping-pong over any [`Link`]: the handshake, the timed loop of the
 //! benchmark side and the echo loop.
 
-use crate::cpu::process_cpu_ns;
 use crate::error::{BenchError, Result};
 use crate::link::Link;
 use crate::spec::{Case, EchoReport, Pacing};
 use crate::stats::{histogram, record};
 use crate::wire::{Header, HELLO, STOP};
-use amsim_ipc::clock::{now_ns, sleep_until};
+use amsim_ipc::clock::{now_ns, process_cpu_ns, sleep_until};
 use hdrhistogram::Histogram;
 use std::time::{Duration, Instant};
 

@@ -1,21 +1,10 @@
 //! The stdout table: one row per case, one-hop latency in µs (RTT/2 for ping-pong, loop/3 for
 //! the chain), percentiles from the HDR histogram, CPU per message and the machine load.
 
-use crate::runner::{CaseResult, Status};
+use crate::result::{CaseResult, Status};
 use crate::spec::Scenario;
 use crate::stats::Summary;
 use std::fmt::Write;
-
-/// `64B`, `4KiB`, `1MiB`.
-pub fn size_label(size: usize) -> String {
-    if size >= 1 << 20 && size % (1 << 20) == 0 {
-        format!("{}MiB", size >> 20)
-    } else if size >= 1 << 10 && size % (1 << 10) == 0 {
-        format!("{}KiB", size >> 10)
-    } else {
-        format!("{size}B")
-    }
-}
 
 /// Divisor from the measured round trip to one hop: 2 (ping-pong) or 3 (chain).
 pub fn hops(s: Scenario) -> f64 {
@@ -89,11 +78,11 @@ pub fn table(machine: &str, results: &[CaseResult]) -> String {
                     r.load.loadavg_1m
                 );
             }
-            (Status::NotApplicable(why), _) => {
-                let _ = writeln!(s, "{label:<40} {why}");
+            (Status::NotApplicable { reason }, _) => {
+                let _ = writeln!(s, "{label:<40} n/a: {reason}");
             }
-            (Status::Failed(why), _) => {
-                let _ = writeln!(s, "{label:<40} FAILED: {why}");
+            (Status::Failed { reason }, _) => {
+                let _ = writeln!(s, "{label:<40} FAILED: {reason}");
             }
             (Status::Ok, None) => {
                 let _ = writeln!(s, "{label:<40} FAILED: no histogram");

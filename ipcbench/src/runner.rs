@@ -2,18 +2,18 @@
 //! process(es), the measurement, and cleanup of everything — also when something fails.
 
 use crate::chain;
-use crate::cpu;
 use crate::error::{BenchError, Result};
 use crate::iox_pubsub::{self, Side};
 use crate::iox_reqres;
+use crate::link::Link;
 use crate::pingpong::{self, PingResult};
+use crate::result::{CaseResult, Status};
 use crate::sockets;
 use crate::spec::{Case, ChainRole, EchoReport, EchoSpec, Scenario, Transport};
 use crate::stats::Summary;
 use amsim_ipc::domain::Domain;
 use amsim_ipc::load::{Load, Snapshot};
-use hdrhistogram::Histogram;
-use serde::Serialize;
+use amsim_ipc::sched;
 use std::ffi::OsString;
 use std::io::Read;
 use std::path::PathBuf;
@@ -33,63 +33,6 @@ pub struct EchoCommand {
     /// environment variable `var` instead (for hosts that reject unknown flags, e.g. a test
     /// harness re-executing itself).
     pub spec_env: Option<String>,
-}
-
-/// How a case ended.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
-#[serde(tag = "status", content = "reason", rename_all = "kebab-case")]
-pub enum Status {
-    /// Measured.
-    Ok,
-    /// Not measurable on this transport (e.g. UDP above one datagram).
-    NotApplicable(String),
-    /// Failed; the message says why.
-    Failed(String),
-}
-
-/// The outcome of one case.
-#[derive(Debug)]
-pub struct CaseResult {
-    /// The case.
-    pub case: Case,
-    /// How it ended.
-    pub status: Status,
-    /// Round-trip (ping-pong) or loop (chain) latency, ns.
-    pub rtt: Option<Histogram<u64>>,
-    /// One-way latency by payload timestamps (chain: first hop), ns.
-    pub oneway: Option<Histogram<u64>>,
-    /// Benchmark-side (de)serialization per round trip, ns (sockets only).
-    pub serde: Option<Histogram<u64>>,
-    /// Chain only: per-hop one-way latency summaries.
-    pub hops: Option<[Summary; 3]>,
-    /// CPU time of the benchmark process per measured message, ns.
-    pub cpu_ping_ns: f64,
-    /// CPU time of the echo process(es) per measured message, ns.
-    pub cpu_echo_ns: f64,
-    /// The CPUs the processes ran on at the end (benchmark side first; -1 = unpinned).
-    pub cpus: Vec<i64>,
-    /// Machine load over the case (others' CPU share, load average).
-    pub load: Load,
-    /// Wall time of the whole case including setup, s.
-    pub elapsed_s: f64,
-}
-
-impl CaseResult {
-    fn empty(case: Case, status: Status) -> Self {
-        Self {
-            case,
-            status,
-            rtt: None,
-            oneway: None,
-            serde: None,
-            hops: None,
-            cpu_ping_ns: 0.0,
-            cpu_echo_ns: 0.0,
-            cpus: Vec::new(),
-            load: Load::default(),
-            elapsed_s: 0.0,
-        }
-    }
 }
 
 /// Removes the domain's shared memory and the socket directory on drop.
@@ -184,25 +127,34 @@ fn socket_dir() -> Result<PathBuf> {
     Ok(d)
 }
 
+/// Pin the calling (single-threaded benchmark) process to `cpu`, or unpin it with `None`.
+fn pin(cpu: Option<usize>) -> Result<()> {
+    sched::pin(cpu).map_err(|e| BenchError::io(format!("sched_setaffinity({cpu:?})"), e))
+}
+
 /// Run `case` (echo processes started with `cmd`). Never panics on a failed case: the
-/// result's [`Status`] says what happened. The benchmark process is unpinned afterwards.
+/// result's [`Status`] says what happened — [`Status::NotApplicable`] (nothing run) when the
+/// transport cannot carry the case. The benchmark process is unpinned afterwards.
 pub fn run_case(case: &Case, cmd: &EchoCommand) -> CaseResult {
+    if let Some(reason) = case.not_applicable() {
+        return CaseResult::unmeasured(*case, Status::NotApplicable { reason });
+    }
     if let Err(e) = case.validate() {
-        let reason = match e {
-            BenchError::Spec(s) if s.starts_with("n/a") => {
-                return CaseResult::empty(*case, Status::NotApplicable(s))
-            }
-            other => other.to_string(),
-        };
-        return CaseResult::empty(*case, Status::Failed(reason));
+        let reason = e.to_string();
+        return CaseResult::unmeasured(*case, Status::Failed { reason });
     }
     let started = Instant::now();
     let snap = Snapshot::take();
     let r = measure(case, cmd);
-    let unpin = cpu::pin(None);
+    let unpin = pin(None);
     let mut out = match r {
         Ok(r) => r,
-        Err(e) => CaseResult::empty(*case, Status::Failed(e.to_string())),
+        Err(e) => CaseResult::unmeasured(
+            *case,
+            Status::Failed {
+                reason: e.to_string(),
+            },
+        ),
     };
     if let Err(e) = unpin {
         tracing::warn!("cannot unpin the benchmark process: {e}");
@@ -220,9 +172,9 @@ fn measure(case: &Case, cmd: &EchoCommand) -> Result<CaseResult> {
     let config = res
         .domain
         .config()
-        .map_err(|e| BenchError::ice("domain config", e))?;
+        .map_err(|source| BenchError::ipc("domain config", source))?;
     let ping_cpu = case.placement.cpu(0);
-    cpu::pin(ping_cpu)?;
+    pin(ping_cpu)?;
     let spec = |index: usize, role: Option<ChainRole>, endpoint: &str| EchoSpec {
         case: *case,
         role,
@@ -235,7 +187,7 @@ fn measure(case: &Case, cmd: &EchoCommand) -> Result<CaseResult> {
     let mut hops = None;
     let ping: PingResult = match case.scenario {
         Scenario::PingPong(t) if t.is_iceoryx() => {
-            let mut run = |link: &mut dyn crate::link::Link| {
+            let mut run = |link: &mut dyn Link| {
                 echoes.push(Echo::spawn(cmd, &spec(1, None, ""))?);
                 pingpong::ping(link, case)
             };

@@ -1,8 +1,21 @@
 //! What one benchmark case measures: transport, payload size, pacing, CPU placement and
 //! iteration counts; and the specification handed to the echo process.
 
+use crate::error::{BenchError, Result};
+use crate::wire::{MAX_SIZE, MIN_SIZE, UDP_MAX_PAYLOAD};
 use serde::{Deserialize, Serialize};
 use std::fmt;
+
+/// `64B`, `4KiB`, `1MiB`.
+pub fn size_label(size: usize) -> String {
+    if size >= 1 << 20 && size % (1 << 20) == 0 {
+        format!("{}MiB", size >> 20)
+    } else if size >= 1 << 10 && size % (1 << 10) == 0 {
+        format!("{}KiB", size >> 10)
+    } else {
+        format!("{size}B")
+    }
+}
 
 /// A transport under test.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
@@ -69,10 +82,9 @@ impl Transport {
 
     /// Why `size` bytes cannot be measured on this transport, if they cannot.
     pub fn not_applicable(self, size: usize) -> Option<String> {
-        (self == Self::Udp && size > crate::wire::UDP_MAX_PAYLOAD).then(|| {
+        (self == Self::Udp && size > UDP_MAX_PAYLOAD).then(|| {
             format!(
-                "n/a: {size} B exceeds one UDP datagram (max {} B of payload here); not fragmented",
-                crate::wire::UDP_MAX_PAYLOAD
+                "{size} B exceeds one UDP datagram (max {UDP_MAX_PAYLOAD} B of payload here); not fragmented"
             )
         })
     }
@@ -135,7 +147,7 @@ impl Placement {
     /// The CPU of process `index` (0 = the benchmark process), `None` if unpinned.
     /// Uses the last CPUs of the machine (CPU 0 takes most interrupts).
     pub fn cpu(self, index: usize) -> Option<usize> {
-        let n = crate::cpu::count();
+        let n = amsim_ipc::sched::online_cpus();
         match self {
             Self::Unpinned => None,
             Self::SameCore => Some(n - 1),
@@ -189,29 +201,33 @@ impl Case {
         format!(
             "{} {} {} {}",
             self.scenario.name(),
-            crate::report::size_label(self.size),
+            size_label(self.size),
             self.pacing.name(),
             self.placement.name()
         )
     }
 
-    /// Check the case is measurable; `Err` says why not.
-    pub fn validate(&self) -> crate::Result<()> {
-        if let Scenario::PingPong(t) = self.scenario {
-            if self.size < crate::wire::MIN_SIZE || self.size > crate::wire::MAX_SIZE {
-                return Err(crate::BenchError::Spec(format!(
-                    "payload {} B outside {}..={} B",
-                    self.size,
-                    crate::wire::MIN_SIZE,
-                    crate::wire::MAX_SIZE
+    /// Why the case's transport cannot carry it, if it cannot (not an error: the case is
+    /// reported as not applicable).
+    pub fn not_applicable(&self) -> Option<String> {
+        match self.scenario {
+            Scenario::PingPong(t) => t.not_applicable(self.size),
+            Scenario::Chain => None,
+        }
+    }
+
+    /// Check the case is well-formed; [`BenchError::Spec`] says why not.
+    pub fn validate(&self) -> Result<()> {
+        if let Scenario::PingPong(_) = self.scenario {
+            if self.size < MIN_SIZE || self.size > MAX_SIZE {
+                return Err(BenchError::Spec(format!(
+                    "payload {} B outside {MIN_SIZE}..={MAX_SIZE} B",
+                    self.size
                 )));
-            }
-            if let Some(why) = t.not_applicable(self.size) {
-                return Err(crate::BenchError::Spec(why));
             }
         }
         if self.iterations == 0 {
-            return Err(crate::BenchError::Spec("zero iterations".into()));
+            return Err(BenchError::Spec("zero iterations".into()));
         }
         Ok(())
     }
@@ -258,4 +274,43 @@ pub struct EchoReport {
     /// Sum of the bytes the echo read from the payloads (keeps the touch from being optimized
     /// away; meaningless otherwise).
     pub touched: u64,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn case(scenario: Scenario, size: usize, iterations: u64) -> Case {
+        Case {
+            scenario,
+            size,
+            pacing: Pacing::BackToBack,
+            placement: Placement::Unpinned,
+            warmup: 0,
+            iterations,
+        }
+    }
+
+    #[test]
+    fn not_applicable_is_apart_from_invalid() {
+        let big_udp = case(Scenario::PingPong(Transport::Udp), UDP_MAX_PAYLOAD + 1, 10);
+        let reason = big_udp.not_applicable().expect("too big for one datagram");
+        assert!(
+            reason.contains("UDP") && !reason.starts_with("n/a"),
+            "{reason}"
+        );
+        assert!(
+            big_udp.validate().is_ok(),
+            "well-formed, just not applicable"
+        );
+        let udp = case(Scenario::PingPong(Transport::Udp), UDP_MAX_PAYLOAD, 10);
+        assert_eq!(udp.not_applicable(), None);
+        let stream = case(Scenario::PingPong(Transport::UdsStream), 1 << 20, 10);
+        assert_eq!(stream.not_applicable(), None);
+        let none = case(Scenario::Chain, 280, 0);
+        assert!(matches!(none.validate(), Err(BenchError::Spec(_))));
+        assert_eq!(size_label(256), "256B");
+        assert_eq!(size_label(4 << 10), "4KiB");
+        assert_eq!(size_label(1 << 20), "1MiB");
+    }
 }

@@ -1,9 +1,13 @@
-//! A whole benchmark run: the plan's cases one after the other, then the table, `runs.csv`,
-//! `machine.json` and the plots in the output directory.
+//! A whole benchmark run: the plan's cases one after the other, then the table, `runs.csv`
+//! and `machine.json` in the output directory (the `amsim` binary adds the plots).
 
+use crate::csv;
 use crate::error::{BenchError, Result};
 use crate::machine::Machine;
-use crate::runner::{run_case, CaseResult, EchoCommand, Status};
+use crate::plan;
+use crate::report;
+use crate::result::{CaseResult, Status};
+use crate::runner::{run_case, EchoCommand};
 use crate::spec::Transport;
 use std::path::{Path, PathBuf};
 
@@ -38,7 +42,7 @@ impl Report {
     pub fn failures(&self) -> Vec<&CaseResult> {
         self.results
             .iter()
-            .filter(|r| matches!(r.status, Status::Failed(_)))
+            .filter(|r| matches!(r.status, Status::Failed { .. }))
             .collect()
     }
 }
@@ -67,25 +71,24 @@ pub fn run(opts: &Options, mut progress: impl FnMut(usize, usize, &CaseResult)) 
     amsim_ipc::clock::tighten_timer_slack();
     iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Error);
     let machine = Machine::describe();
-    let cases = crate::plan::cases(opts.quick, &opts.transports);
+    let cases = plan::cases(opts.quick, &opts.transports);
     let mut results = Vec::with_capacity(cases.len());
     for (i, c) in cases.iter().enumerate() {
         let r = run_case(c, &opts.echo);
         progress(i, cases.len(), &r);
         results.push(r);
     }
-    let table = crate::report::table(&machine.line(), &results);
+    let table = report::table(&machine.line(), &results);
     let mut files = Vec::new();
-    let csv = opts.out.join("runs.csv");
-    crate::csv::write(&csv, &results)?;
-    files.push(csv);
+    let csv_path = opts.out.join("runs.csv");
+    csv::write(&csv_path, &results)?;
+    files.push(csv_path);
     let mj = opts.out.join("machine.json");
     write(&mj, &serde_json::to_string_pretty(&machine)?)?;
     files.push(mj);
     let t = opts.out.join("table.txt");
     write(&t, &table)?;
     files.push(t);
-    files.extend(crate::plots::write_all(&opts.out, &results)?);
     Ok(Report {
         machine,
         results,

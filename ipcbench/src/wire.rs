@@ -48,9 +48,9 @@ impl Header {
 
     /// Read from the first [`HEADER_LEN`] bytes of `b`.
     #[inline]
-    pub fn read(b: &[u8]) -> crate::Result<Self> {
+    pub fn read(b: &[u8]) -> crate::error::Result<Self> {
         if b.len() < HEADER_LEN {
-            return Err(crate::BenchError::Protocol(format!(
+            return Err(crate::error::BenchError::Protocol(format!(
                 "message of {} B is shorter than the header",
                 b.len()
             )));
@@ -150,7 +150,7 @@ impl<'a> WireMsg<'a> {
 
 /// Serialize `h` + `body` as a frame (`u32` length, postcard bytes) into `buf`, which is
 /// grown as needed; returns the frame length.
-pub fn encode_frame(h: &Header, body: &[u8], buf: &mut Vec<u8>) -> crate::Result<usize> {
+pub fn encode_frame(h: &Header, body: &[u8], buf: &mut Vec<u8>) -> crate::error::Result<usize> {
     let need = body.len() + 64;
     if buf.len() < need {
         buf.resize(need, 0);
@@ -168,7 +168,7 @@ pub fn frame_len(prefix: &[u8]) -> usize {
 }
 
 /// Deserialize the postcard part of a frame.
-pub fn decode(bytes: &[u8]) -> crate::Result<(Header, u8)> {
+pub fn decode(bytes: &[u8]) -> crate::error::Result<(Header, u8)> {
     let m: WireMsg<'_> = postcard::from_bytes(bytes)?;
     Ok((m.header(), m.body.0.last().copied().unwrap_or(0)))
 }

@@ -4,7 +4,8 @@
 //! otherwise). Checks plausibility only — results ordered and complete, resources cleaned —
 //! never speed.
 
-use amsim_ipcbench::runner::{run_case, EchoCommand, Status};
+use amsim_ipcbench::result::Status;
+use amsim_ipcbench::runner::{run_case, EchoCommand};
 use amsim_ipcbench::spec::{Case, Pacing, Placement, Scenario, Transport};
 use amsim_ipcbench::stats::Summary;
 use std::io::Write;
@@ -147,7 +148,7 @@ fn udp_above_one_datagram_is_not_applicable_not_fragmented() {
         &me(),
     );
     match r.status {
-        Status::NotApplicable(why) => assert!(why.contains("UDP"), "{why}"),
+        Status::NotApplicable { reason } => assert!(reason.contains("UDP"), "{reason}"),
         other => panic!("{other:?}"),
     }
     assert!(r.rtt.is_none());
@@ -163,7 +164,11 @@ fn a_missing_echo_fails_the_case_and_leaves_nothing_behind() {
     };
     for t in [Transport::IoxPoll, Transport::UdsStream] {
         let r = run_case(&case(Scenario::PingPong(t), 256, Placement::Unpinned), &cmd);
-        assert!(matches!(r.status, Status::Failed(_)), "{t}: {:?}", r.status);
+        assert!(
+            matches!(r.status, Status::Failed { .. }),
+            "{t}: {:?}",
+            r.status
+        );
     }
     assert!(shm_of_this_process().is_empty());
 }

@@ -1,17 +1,16 @@
-//! PNG plots: `latency_vs_size.png` (one-hop p50 solid and p99 dashed against payload size, the
-//! two processes on different cores,
-//! log–log, one colour per transport) and `cdf_b2b.png` / `cdf_paced.png` (the distribution
-//! of the base case of every transport and of the chain, log latency axis).
+//! PNG plots of `amsim bench ipc` (the results of crate `amsim-ipcbench`):
+//! `latency_vs_size.png` (one-hop p50 solid and p99 dashed against payload size, the two
+//! processes on different cores, log–log, one colour per transport) and `cdf_b2b.png` /
+//! `cdf_paced.png` (the distribution of the base case of every transport and of the chain,
+//! log latency axis).
 //!
 //! Text uses the embedded DejaVu Sans font, registered once as plotters' `"sans-serif"`
-//! family, as the root crate's plots do (no system fonts needed).
+//! family, as the closed-loop plots do (no system fonts needed).
 
-use crate::error::{BenchError, Result};
-use crate::plan::BASE_SIZE;
-use crate::report::hops;
-use crate::runner::{CaseResult, Status};
-use crate::spec::{Pacing, Placement, Scenario, Transport};
-use crate::stats::{cdf, Summary};
+use amsim_ipcbench::plan::BASE_SIZE;
+use amsim_ipcbench::report::hops;
+use amsim_ipcbench::stats::cdf;
+use amsim_ipcbench::{CaseResult, Pacing, Placement, Scenario, Transport};
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
@@ -46,15 +45,25 @@ fn colour(s: Scenario) -> RGBColor {
     }
 }
 
-fn err(path: &Path) -> impl Fn(String) -> BenchError + '_ {
-    move |message| BenchError::Plot {
+/// A benchmark plot could not be drawn.
+#[derive(Debug, thiserror::Error)]
+#[error("cannot draw {}: {message}", path.display())]
+pub struct BenchPlotError {
+    /// The file.
+    pub path: PathBuf,
+    /// What went wrong (plotters' drawing errors are not `Send`, so they arrive as text).
+    pub message: String,
+}
+
+fn err(path: &Path) -> impl Fn(String) -> BenchPlotError + '_ {
+    move |message| BenchPlotError {
         path: path.to_path_buf(),
         message,
     }
 }
 
 /// Write all plots of `results` into `dir`; returns the files written.
-pub fn write_all(dir: &Path, results: &[CaseResult]) -> Result<Vec<PathBuf>> {
+pub fn write_all(dir: &Path, results: &[CaseResult]) -> Result<Vec<PathBuf>, BenchPlotError> {
     let mut out = Vec::new();
     let p = dir.join("latency_vs_size.png");
     size_plot(&p, results).map_err(err(&p))?;
@@ -68,12 +77,6 @@ pub fn write_all(dir: &Path, results: &[CaseResult]) -> Result<Vec<PathBuf>> {
         out.push(p);
     }
     Ok(out)
-}
-
-fn ok(r: &CaseResult) -> Option<Summary> {
-    (r.status == Status::Ok)
-        .then(|| r.rtt.as_ref().map(Summary::of))
-        .flatten()
 }
 
 fn size_plot(path: &Path, results: &[CaseResult]) -> Result<(), String> {
@@ -92,7 +95,7 @@ fn size_plot(path: &Path, results: &[CaseResult]) -> Result<(), String> {
                     && r.case.placement == Placement::CrossCore
             })
             .filter_map(|r| {
-                ok(r).map(|s| {
+                r.measured().map(|s| {
                     (
                         r.case.size as f64,
                         s.p50() as f64 / 2e3,
@@ -173,7 +176,7 @@ fn cdf_plot(path: &Path, results: &[CaseResult], pacing: Pacing) -> Result<(), S
             r.case.pacing == pacing
                 && r.case.placement == Placement::Unpinned
                 && (r.case.size == BASE_SIZE || r.case.scenario == Scenario::Chain)
-                && ok(r).is_some()
+                && r.measured().is_some()
         })
         .collect();
     let curves: Vec<(Scenario, Vec<(f64, f64)>)> = picked
