@@ -107,3 +107,17 @@ impl RunSpec {
             .map_err(|e| IpcError::io(format!("writing {}", path.display()), e))
     }
 }
+
+/// `scenario` as the TOML of [`RunSpec::scenario_toml`], checked to read back to the same
+/// scenario (every node parses it).
+pub fn scenario_toml(scenario: &Scenario) -> Result<String> {
+    let text = scenario.to_toml();
+    let reparsed = Scenario::parse(&text, "<run spec>", &[])
+        .map_err(|e| IpcError::Spec(format!("the scenario does not survive TOML: {e}")))?;
+    if &reparsed != scenario {
+        return Err(IpcError::Spec(
+            "the scenario changes when written as TOML and read back".into(),
+        ));
+    }
+    Ok(text)
+}

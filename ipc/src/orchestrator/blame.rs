@@ -5,7 +5,7 @@
 
 use super::children::describe;
 use super::report::NodeFailure;
-use crate::node::EXIT_WATCHDOG;
+use crate::node::{PlantReport, EXIT_WATCHDOG};
 use crate::payload::StatusMsg;
 use crate::role::Role;
 use std::process::ExitStatus;
@@ -79,6 +79,20 @@ pub fn judge(
         pid: pid(culprit),
         at_sample: at_sample(culprit, &statuses[culprit.index()]),
         cause,
+    })
+}
+
+/// A plant (process `pid`) that exited normally but early without diverging was told to stop
+/// by someone else (e.g. SIGTERM sent to it directly): that is a failure of the plant.
+pub fn plant_ended_early(report: &PlantReport, pid: u32) -> Option<NodeFailure> {
+    (!report.completed && report.divergence.is_none()).then(|| NodeFailure {
+        node: Role::Plant,
+        pid,
+        at_sample: report.rows_logged,
+        cause: report
+            .failure
+            .clone()
+            .unwrap_or_else(|| "ended early".into()),
     })
 }
 
@@ -156,5 +170,26 @@ mod tests {
         assert!(judge(Role::Observer, &killed, Stage::Stopping, &s, pid, 1000).is_none());
         // An observer that exits "normally" mid-run is not expected.
         assert!(judge(Role::Observer, &exited(0), Stage::Running, &s, pid, 1000).is_some());
+    }
+
+    #[test]
+    fn a_plant_that_stopped_early_without_diverging_is_a_failure() {
+        let mut p = PlantReport {
+            samples_planned: 100,
+            rows_logged: 40,
+            failure: Some("plant: stopped on request after sample 40".into()),
+            ..PlantReport::default()
+        };
+        let f = plant_ended_early(&p, 7).expect("ended early");
+        assert_eq!((f.node, f.pid, f.at_sample), (Role::Plant, 7, 40));
+        assert!(f.cause.contains("stopped on request"), "{f}");
+        p.divergence = Some("diverged".into());
+        assert!(
+            plant_ended_early(&p, 7).is_none(),
+            "a divergence is not a failure"
+        );
+        p.divergence = None;
+        p.completed = true;
+        assert!(plant_ended_early(&p, 7).is_none());
     }
 }

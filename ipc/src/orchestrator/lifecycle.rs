@@ -5,19 +5,17 @@
 
 use super::blame::{self, Stage};
 use super::children::{describe, Children};
+use super::collect;
 use super::hub::Hub;
 use super::options::{RunOptions, POLL, STOP_GRACE};
 use super::report::{NodeFailure, NodeSummary, RunOutcome, RunReport};
 use crate::domain::{self, Domain};
 use crate::error::{IpcError, Result};
 use crate::load;
-use crate::log::read_log;
-use crate::node::PlantReport;
 use crate::payload::Phase;
 use crate::role::Role;
 use crate::signals;
-use crate::spec::RunSpec;
-use amsim_controller::Scenario;
+use crate::spec::{self, RunSpec};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
@@ -82,7 +80,7 @@ impl Run {
             interrupted: false,
             cleaned: false,
         };
-        run.spec.scenario_toml = checked_toml(&opts.scenario)?;
+        run.spec.scenario_toml = spec::scenario_toml(&opts.scenario)?;
         let spec_path = run.scratch.join("spec.json");
         run.spec.write(&spec_path)?;
         run.hub = Some(Hub::open(&run.domain)?);
@@ -223,31 +221,9 @@ impl Run {
         self.close_hub();
 
         let ended_early = self.failure.is_some() || self.interrupted;
-        let (rows, torn) = match read_log(&self.spec.log_path) {
-            Ok(r) => r,
-            Err(e) if ended_early => {
-                tracing::warn!("no usable log: {e}");
-                (Vec::new(), false)
-            }
-            Err(e) => return Err(e),
-        };
-        if torn {
-            tracing::warn!("the plant log ended in a partial row (dropped)");
-        }
-        let plant = std::fs::read_to_string(&self.spec.report_path)
-            .ok()
-            .and_then(|t| serde_json::from_str::<PlantReport>(&t).ok());
+        let (rows, plant) = collect::plant_outputs(&self.spec, ended_early)?;
         if let (false, Some(p)) = (ended_early, &plant) {
-            // The plant ended "normally" but early without diverging: it was told to stop by
-            // someone else (e.g. SIGTERM sent to it directly).
-            if !p.completed && p.divergence.is_none() {
-                self.failure = Some(NodeFailure {
-                    node: Role::Plant,
-                    pid: self.children.pid(Role::Plant),
-                    at_sample: p.rows_logged,
-                    cause: p.failure.clone().unwrap_or_else(|| "ended early".into()),
-                });
-            }
+            self.failure = blame::plant_ended_early(p, self.children.pid(Role::Plant));
         }
         // Whatever happened above, nothing of this run stays in /dev/shm or the root.
         self.clean_files();
@@ -326,17 +302,4 @@ impl Drop for Run {
         self.close_hub();
         self.clean_files();
     }
-}
-
-/// The scenario as TOML, checked to read back to the same scenario (the nodes parse it).
-fn checked_toml(scenario: &Scenario) -> Result<String> {
-    let text = scenario.to_toml();
-    let reparsed = Scenario::parse(&text, "<run spec>", &[])
-        .map_err(|e| IpcError::Spec(format!("the scenario does not survive TOML: {e}")))?;
-    if &reparsed != scenario {
-        return Err(IpcError::Spec(
-            "the scenario changes when written as TOML and read back".into(),
-        ));
-    }
-    Ok(text)
 }

@@ -9,10 +9,11 @@
 //!
 //! - [`options`]: what to run; [`report`]: what a run reports.
 //! - [`lifecycle`]: the [`Run`] life cycle; [`hub`]: its iceoryx2 services; [`children`]: its node
-//!   processes; [`blame`]: who is to blame for an exit.
+//!   processes; [`blame`]: who is to blame for an exit; [`collect`]: the plant's log and report.
 
 pub mod blame;
 pub mod children;
+pub mod collect;
 pub mod hub;
 pub mod lifecycle;
 pub mod options;
