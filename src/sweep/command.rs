@@ -1,15 +1,31 @@
-//! `amsim sweep`: arguments, the progress bar and the outputs of a Monte-Carlo sweep.
+//! `amsim sweep`: arguments, the progress bar and the outputs of a Monte-Carlo sweep (whole,
+//! or one shard of it; `amsim sweep merge` is in [`super::merge`]).
 
-use super::{plots, report, Range, SweepConfig};
+use super::shard::{Shard, ShardSpec};
+use super::throughput::Throughput;
+use super::{outputs, Range, SweepConfig};
 use crate::scenario_source;
 use amsim_controller::ControllerKind;
 use anyhow::{bail, Context, Result};
-use clap::Args;
+use clap::{Args, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+/// Advice printed at the end of `amsim sweep --help`.
+pub const SHARD_ADVICE: &str = "\
+Sharding: `--shard K/M` runs trials floor(K*N/M) .. floor((K+1)*N/M) (contiguous blocks: a
+shard's sweep.csv is a slice of the unsharded one) and writes sweep.csv (its rows), scenario.toml,
+shard.json and summary.json to --out; `amsim sweep merge DIR... --out DIR` checks the shards and
+writes the same sweep.csv, summary.csv, table and plots as the unsharded run, byte for byte.
+`--shard auto/M` takes K from SLURM_ARRAY_TASK_ID or HQ_TASK_ID (sbatch --array=0-63 /
+hq submit --array 0-63 with auto/64). Give each shard >= 1000 runs (trials x controllers, e.g.
+-n 12800 over 64 shards with 5 controllers = 1000 runs each): a task costs ~0.1 s of its own
+(process start, binary hash, outputs) plus the engine's scheduling (seconds on a busy cluster),
+against ~20 ms of CPU per 50 s run. Recipes and measurements: docs/sweeps.md.";
+
 /// Arguments of `amsim sweep`.
 #[derive(Args, Clone, Debug)]
+#[command(args_conflicts_with_subcommands = true, after_long_help = SHARD_ADVICE)]
 pub struct SweepCmd {
     /// Base scenario: an embedded name (paper) or a TOML file.
     #[arg(long, short)]
@@ -54,6 +70,29 @@ pub struct SweepCmd {
     /// Output directory.
     #[arg(long, short, default_value = "out/sweep")]
     pub out: PathBuf,
+    /// Run only shard K of M (K/M, 0 <= K < M; auto/M: K from SLURM_ARRAY_TASK_ID or
+    /// HQ_TASK_ID) and write its partial outputs for `amsim sweep merge`; >= 1000 runs per
+    /// shard (see below).
+    ///
+    /// Shard K runs the contiguous block of trials floor(K*N/M) .. floor((K+1)*N/M): trials are
+    /// i.i.d., so striding (i = K mod M) would balance nothing, and blocks make the merge a
+    /// concatenation. The shard writes sweep.csv (its rows), scenario.toml, shard.json
+    /// (sweep identity, trial indices, version, target, binary hash, CPU) and summary.json;
+    /// no summary.csv or plots (the merge writes them).
+    #[arg(long, value_name = "K/M")]
+    pub shard: Option<ShardSpec>,
+    /// `merge`: combine the shards of a sweep.
+    #[command(subcommand)]
+    pub action: Option<SweepAction>,
+}
+
+/// Subcommands of `amsim sweep`.
+#[derive(Subcommand, Clone, Debug)]
+pub enum SweepAction {
+    /// Merge the shard directories of one sweep (`amsim sweep --shard K/M`) into the outputs of
+    /// the unsharded sweep (sweep.csv, summary.csv, scenario.toml, plots: the same bytes) plus
+    /// summary.json (throughput over the shards), and print its table.
+    Merge(super::merge::MergeCmd),
 }
 
 impl SweepCmd {
@@ -100,10 +139,18 @@ impl SweepCmd {
     }
 }
 
-/// Run the sweep, print the summary, write `sweep.csv`, `summary.csv` and the plots.
+/// `amsim sweep`: run the sweep (or one shard of it) and write its outputs; or `merge`.
 pub fn run(cmd: &SweepCmd) -> Result<ExitCode> {
+    if let Some(SweepAction::Merge(m)) = &cmd.action {
+        return super::merge::run(m);
+    }
+    let started = std::time::Instant::now();
     let cfg = cmd.config()?;
     let kinds = cmd.kinds()?;
+    let shard = match &cmd.shard {
+        None => None,
+        Some(spec) => Some(resolve_shard(spec, cfg.trials)?),
+    };
     let base = scenario_source::load(cmd.scenario.as_deref(), &cmd.overrides)?;
     let (duration, late) = (
         base.scenario.simulation.duration,
@@ -123,7 +170,8 @@ pub fn run(cmd: &SweepCmd) -> Result<ExitCode> {
     }
     std::fs::create_dir_all(&cmd.out)
         .with_context(|| format!("cannot create output directory {}", cmd.out.display()))?;
-    let jobs = (cfg.trials * kinds.len()) as u64;
+    let trials = shard.map_or(0..cfg.trials, |s| s.trials(cfg.trials));
+    let jobs = (trials.len() * kinds.len()) as u64;
     let bar = indicatif::ProgressBar::new(jobs);
     bar.set_style(
         indicatif::ProgressStyle::with_template(
@@ -132,34 +180,80 @@ pub fn run(cmd: &SweepCmd) -> Result<ExitCode> {
         .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
         .progress_chars("=> "),
     );
-    let started = std::time::Instant::now();
-    let results = super::run(&base.scenario, &cfg, &kinds, &|| bar.inc(1));
+    let done = super::run_trials(&base.scenario, &cfg, &kinds, trials.clone(), &|| bar.inc(1));
     bar.finish_and_clear();
-    let elapsed = started.elapsed();
-    let summaries = report::summarize(&results, &kinds);
-    let table = report::table(&summaries, &cfg);
-    let write = |name: &str, text: &str| {
-        report::write(&cmd.out, name, text)
-            .with_context(|| format!("cannot write {}", cmd.out.join(name).display()))
+    let toml = base.scenario.to_toml();
+    let table = match shard {
+        Some(s) => {
+            outputs::write_shard(&cmd.out, &cfg, &kinds, &toml, s, &done.results)?;
+            None
+        }
+        None => Some(outputs::write_complete(
+            &cmd.out,
+            &cfg,
+            &kinds,
+            &toml,
+            &done.results,
+        )?),
     };
-    write("sweep.csv", &report::sweep_csv(&results, &cfg))?;
-    write("summary.csv", &report::summary_csv(&summaries))?;
-    write("scenario.toml", &base.scenario.to_toml())?;
-    if let Err(e) = plots::write_all(&cmd.out, &results, &summaries) {
-        tracing::warn!("{e}");
+    let rate = Throughput::new(
+        done.results.len() as u64,
+        done.steps,
+        done.threads,
+        done.elapsed.as_secs_f64(),
+        started.elapsed().as_secs_f64(),
+    );
+    rate.write(&cmd.out).with_context(|| {
+        format!(
+            "cannot write {}",
+            cmd.out.join(super::throughput::FILE).display()
+        )
+    })?;
+    let what = match shard {
+        Some(s) => format!(
+            "shard {s}: trials {}..{} of {}, {} runs",
+            trials.start,
+            trials.end,
+            cfg.trials,
+            done.results.len()
+        ),
+        None => format!(
+            "{} runs ({} trials x {} controllers)",
+            done.results.len(),
+            cfg.trials,
+            kinds.len()
+        ),
+    };
+    if let Some(table) = table {
+        print!("{table}");
     }
-    print!("{table}");
     println!(
-        "{} runs ({} trials x {} controllers) in {:.1} s on {} threads; outputs written to {}",
-        results.len(),
-        cfg.trials,
-        kinds.len(),
-        elapsed.as_secs_f64(),
-        match cfg.threads {
-            0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
-            n => n,
-        },
-        cmd.out.display()
+        "{what} in {:.1} s on {} threads ({:.0} runs/s, {:.3e} steps/s); outputs written to {}{}",
+        done.elapsed.as_secs_f64(),
+        done.threads,
+        rate.runs_per_s,
+        rate.steps_per_s,
+        cmd.out.display(),
+        if shard.is_some() {
+            " (combine the shards with `amsim sweep merge`)"
+        } else {
+            ""
+        }
     );
     Ok(ExitCode::SUCCESS)
+}
+
+/// `spec` resolved from the process environment, checked against the sweep's `trials`.
+fn resolve_shard(spec: &ShardSpec, trials: usize) -> Result<Shard> {
+    let shard = spec
+        .resolve(|var| std::env::var(var).ok())
+        .map_err(anyhow::Error::msg)?;
+    if shard.count > trials {
+        bail!(
+            "--shard {shard}: {} shards of {trials} trials would leave shards empty; use at \
+             most {trials} shards (and >= 1000 runs each, see --help)",
+            shard.count
+        );
+    }
+    Ok(shard)
 }

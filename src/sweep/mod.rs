@@ -11,6 +11,12 @@
 //! Trials × controllers run on `std` threads over the available cores, each run streaming its
 //! rows into a [`stats::Accumulator`] (no log is kept). See [`stats`] for the success verdict.
 //!
+//! Because trial i depends only on (seed, ranges, i), a sweep splits into shards
+//! ([`shard`]: contiguous blocks of trials, one process each, e.g. an array job of a cluster
+//! engine) that write partial outputs with a [`manifest`]; [`merge`] checks and combines them
+//! into the very bytes of the unsharded run ([`outputs`] writes both). [`throughput`] is the
+//! speed report (`summary.json`).
+//!
 //! The sweep sets `sensors.seed`, `sensors.attitude`, `sensors.attitude_bound`,
 //! `sensors.position_sigma` and the three `mismatch` factors of every trial; every other key of
 //! the base scenario (including `--set actuators.*` or `sensors.velocity_sigma`) is kept. A
@@ -18,15 +24,23 @@
 //! row's values.
 
 pub mod command;
+pub mod manifest;
+pub mod merge;
+pub mod outputs;
 pub mod plots;
+pub mod provenance;
+pub mod read;
 pub mod report;
+pub mod shard;
 pub mod stats;
+pub mod throughput;
 
 use amsim_controller::{ClosedLoop, ControllerKind, Scenario};
 use amsim_plant::{noise, AttitudeNoise};
 use stats::{Accumulator, RunStats};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::sync::Mutex;
+use std::time::{Duration, Instant};
 
 /// A closed interval `[lo, hi]` to draw a factor from uniformly.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -188,17 +202,45 @@ pub struct TrialResult {
 
 /// Fly `scenario` with `kind`, streaming its rows into the requirement metrics.
 pub fn run_one(scenario: &Scenario, kind: ControllerKind) -> RunStats {
+    run_one_counted(scenario, kind).0
+}
+
+/// [`run_one`], also returning the number of closed-loop steps flown (samples logged).
+pub fn run_one_counted(scenario: &Scenario, kind: ControllerKind) -> (RunStats, u64) {
     let r = &scenario.reference;
     let mut acc = Accumulator::new(&scenario.metrics, [r.x_d, r.y_d, r.z_d]);
     let mut lp = ClosedLoop::new(scenario, kind);
+    let mut steps = 0u64;
     while let Some((row, outcome)) = lp.step_logged() {
+        steps += 1;
         acc.push(&row);
         if let Err(d) = outcome {
             acc.diverged(d.t);
             break;
         }
     }
-    acc.finish()
+    (acc.finish(), steps)
+}
+
+/// What [`run_trials`] produced.
+#[derive(Debug, Clone)]
+pub struct SweepRun {
+    /// Results, ordered by trial, then by the order of the controllers.
+    pub results: Vec<TrialResult>,
+    /// Closed-loop steps flown over all runs.
+    pub steps: u64,
+    /// Worker threads used.
+    pub threads: usize,
+    /// Wall time of the runs (threads started to all joined).
+    pub elapsed: Duration,
+}
+
+/// The worker threads `threads` (0: one per available core) means.
+pub fn resolve_threads(threads: usize) -> usize {
+    match threads {
+        0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
+        n => n,
+    }
 }
 
 /// Run every trial of `cfg` with every controller of `kinds` on `base`; `progress` is called
@@ -210,13 +252,26 @@ pub fn run(
     kinds: &[ControllerKind],
     progress: &(dyn Fn() + Sync),
 ) -> Vec<TrialResult> {
-    let jobs = cfg.trials * kinds.len();
-    let threads = match cfg.threads {
-        0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
-        n => n,
-    }
-    .min(jobs.max(1));
+    run_trials(base, cfg, kinds, 0..cfg.trials, progress).results
+}
+
+/// Run the trials `trials` (indices into the sweep `cfg`; a shard's block) with every
+/// controller of `kinds` on `base`, on `cfg.threads` worker threads that take the next
+/// (trial, controller) job from a shared counter. Trial i's result does not depend on which
+/// other trials run, or on the threads.
+pub fn run_trials(
+    base: &Scenario,
+    cfg: &SweepConfig,
+    kinds: &[ControllerKind],
+    trials: std::ops::Range<usize>,
+    progress: &(dyn Fn() + Sync),
+) -> SweepRun {
+    let started = Instant::now();
+    let first = trials.start;
+    let jobs = trials.len() * kinds.len();
+    let threads = resolve_threads(cfg.threads).min(jobs.max(1));
     let next = AtomicUsize::new(0);
+    let steps = AtomicU64::new(0);
     let results: Mutex<Vec<Option<TrialResult>>> = Mutex::new(vec![None; jobs]);
     std::thread::scope(|scope| {
         for _ in 0..threads {
@@ -225,21 +280,27 @@ pub fn run(
                 if j >= jobs {
                     break;
                 }
-                let trial = cfg.trial(j / kinds.len());
+                let trial = cfg.trial(first + j / kinds.len());
                 let kind = kinds[j % kinds.len()];
-                let stats = run_one(&cfg.scenario(base, &trial), kind);
+                let (stats, n) = run_one_counted(&cfg.scenario(base, &trial), kind);
+                steps.fetch_add(n, Ordering::Relaxed);
                 results.lock().unwrap_or_else(|e| e.into_inner())[j] =
                     Some(TrialResult { trial, kind, stats });
                 progress();
             });
         }
     });
-    results
-        .into_inner()
-        .unwrap_or_else(|e| e.into_inner())
-        .into_iter()
-        .flatten()
-        .collect()
+    SweepRun {
+        results: results
+            .into_inner()
+            .unwrap_or_else(|e| e.into_inner())
+            .into_iter()
+            .flatten()
+            .collect(),
+        steps: steps.into_inner(),
+        threads,
+        elapsed: started.elapsed(),
+    }
 }
 
 #[cfg(test)]
