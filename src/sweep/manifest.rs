@@ -63,6 +63,8 @@ pub struct ShardManifest {
     pub command_line: Vec<String>,
     /// SHA-256 of the base scenario's canonical TOML (the shard's `scenario.toml`).
     pub scenario_sha256: String,
+    /// SHA-256 of the shard's `sweep.csv` (a copy that lost or changed rows is refused).
+    pub sweep_csv_sha256: String,
     /// Sweep seed.
     pub seed: u64,
     /// Trials of the whole sweep.
@@ -91,11 +93,12 @@ pub struct ShardManifest {
 
 impl ShardManifest {
     /// The manifest of `shard` of the sweep `cfg` × `kinds` on a base scenario whose canonical
-    /// TOML is `scenario_toml`, run by this process.
+    /// TOML is `scenario_toml`, run by this process, which wrote the rows `sweep_csv`.
     pub fn new(
         cfg: &SweepConfig,
         kinds: &[ControllerKind],
         scenario_toml: &str,
+        sweep_csv: &str,
         shard: Shard,
     ) -> Self {
         let r = shard.trials(cfg.trials);
@@ -105,6 +108,7 @@ impl ShardManifest {
             amsim_version: env!("CARGO_PKG_VERSION").to_string(),
             command_line: std::env::args().collect(),
             scenario_sha256: super::provenance::sha256_hex(scenario_toml.as_bytes()),
+            sweep_csv_sha256: super::provenance::sha256_hex(sweep_csv.as_bytes()),
             seed: cfg.seed,
             trials: cfg.trials,
             controllers: kinds.iter().map(|k| k.name().to_string()).collect(),
@@ -213,7 +217,13 @@ mod tests {
             ..SweepConfig::default()
         };
         let kinds = [ControllerKind::Cngftsm, ControllerKind::Ibc];
-        let m = ShardManifest::new(&cfg, &kinds, "x = 1\n", Shard { index: 1, count: 4 });
+        let m = ShardManifest::new(
+            &cfg,
+            &kinds,
+            "x = 1\n",
+            "a,b\n",
+            Shard { index: 1, count: 4 },
+        );
         assert_eq!(m.trial_indices, TrialIndices { start: 2, end: 5 });
         assert_eq!(m.config(), SweepConfig { threads: 0, ..cfg });
         assert_eq!(m.kinds().unwrap(), kinds);

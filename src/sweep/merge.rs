@@ -4,8 +4,8 @@
 //! Checks, each failure naming the directory (and the field or line): every directory holds a
 //! shard manifest; the fields of [`ShardManifest::identity`] (version, scenario hash, seed,
 //! trials, controllers, ranges, noise, shard count) agree; each shard's trial indices are its
-//! block; every shard 0..M-1 is there exactly once; each `scenario.toml` has its recorded hash;
-//! each `sweep.csv` holds exactly its trials × controllers in order, with the draws of the
+//! block; every shard 0..M-1 is there exactly once; each `scenario.toml` and `sweep.csv` has
+//! its recorded hash; each `sweep.csv` holds exactly its trials × controllers in order, with the draws of the
 //! sweep's seed, and parses back to the same text ([`super::read`]). Then it writes the
 //! complete outputs through [`outputs::write_complete`] — the function the unsharded run uses —
 //! from the rows in trial order, so `sweep.csv`, `summary.csv` (percentiles recomputed from all
@@ -124,6 +124,14 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<Merged> {
         let csv_path = p.dir.join("sweep.csv");
         let text = std::fs::read_to_string(&csv_path)
             .with_context(|| format!("cannot read {}", csv_path.display()))?;
+        if provenance::sha256_hex(text.as_bytes()) != p.manifest.sweep_csv_sha256 {
+            bail!(
+                "{}: its SHA-256 is not the sweep_csv_sha256 of {} (rows changed, lost or \
+                 unfinished after the shard ran)",
+                csv_path.display(),
+                p.dir.join(super::manifest::FILE).display()
+            );
+        }
         let rows = parse_sweep_csv(&text, &cfg, &csv_path.display().to_string())
             .map_err(anyhow::Error::msg)?;
         let t = p.manifest.trial_indices;

@@ -49,9 +49,10 @@ pub fn write_shard(
 ) -> Result<ShardManifest> {
     std::fs::create_dir_all(out)
         .with_context(|| format!("cannot create output directory {}", out.display()))?;
-    write(out, "sweep.csv", &report::sweep_csv(results, cfg))?;
+    let rows = report::sweep_csv(results, cfg);
+    write(out, "sweep.csv", &rows)?;
     write(out, "scenario.toml", scenario_toml)?;
-    let manifest = ShardManifest::new(cfg, kinds, scenario_toml, shard);
+    let manifest = ShardManifest::new(cfg, kinds, scenario_toml, &rows, shard);
     manifest
         .write(out)
         .with_context(|| format!("cannot write {}", out.join(super::manifest::FILE).display()))?;

@@ -22,3 +22,16 @@ pub fn temp_dir(suite: &str, name: &str) -> PathBuf {
     std::fs::create_dir_all(&d).unwrap();
     d
 }
+
+/// Run the `amsim` binary with `args` in `dir`, with the array-task variables of Slurm and
+/// HyperQueue removed from its environment and `env` added.
+pub fn amsim_env(dir: &Path, args: &[&str], env: &[(&str, &str)]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_amsim"))
+        .args(args)
+        .current_dir(dir)
+        .env_remove("SLURM_ARRAY_TASK_ID")
+        .env_remove("HQ_TASK_ID")
+        .envs(env.iter().copied())
+        .output()
+        .expect("amsim runs")
+}
