@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Creates (idempotently) the Python virtual environment `.venv/` at the repository root with the
 # pinned FMI tools the FMU tests and examples use: fmpy (validate + FMU2Slave), the FMU
-# manipulation toolbox (`fmutool -check`), libcosimpy (the libcosim master) and matplotlib (the
-# example's plot). Re-running it only installs what is missing or pinned differently.
+# manipulation toolbox (`fmutool -check`), libcosimpy (the libcosim master), matplotlib (the
+# example's plot) and hyperqueue (its embedded server and worker run the sweep's HyperQueue
+# recipe in tests/cluster.rs). Re-running it only installs what is missing or pinned differently.
 set -euo pipefail
 
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -14,6 +15,7 @@ pins=(
   "fmu-manipulation-toolbox==2.0"
   "libcosimpy==0.0.6"
   "matplotlib==3.10.9"
+  "hyperqueue==0.27.0"
 )
 
 if [ ! -x "$venv/bin/python" ]; then

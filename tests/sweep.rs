@@ -10,7 +10,7 @@ use std::sync::OnceLock;
 
 mod common;
 
-use common::{amsim, amsim_env};
+use common::{amsim, amsim_env, ok, printed_table};
 
 fn temp_dir(name: &str) -> PathBuf {
     common::temp_dir("sweep", name)
@@ -203,49 +203,9 @@ fn bad_sweep_arguments_are_rejected() {
     }
 }
 
-/// A sweep cheap enough to run several times: 10 trials, CNGFTSM and IBC, 3 s runs judged from
-/// 2 s, winds strong enough that IBC diverges in some trials (so `inf` and `diverged_at` go
-/// through the merge too).
-const SMALL: &[&str] = &[
-    "sweep",
-    "--trials",
-    "10",
-    "--seed",
-    "5",
-    "--controllers",
-    "cngftsm,ibc",
-    "--set",
-    "simulation.duration=3",
-    "--set",
-    "metrics.stable_late_start=2",
-    "--disturbance",
-    "0.9:1.6",
-];
-
-/// Outputs of a complete sweep that must be the same bytes, sharded or not.
-const SAME: [&str; 5] = [
-    "sweep.csv",
-    "summary.csv",
-    "scenario.toml",
-    "success.png",
-    "errors_vs_factors.png",
-];
-
-fn ok(out: &std::process::Output, what: &str) -> String {
-    assert!(
-        out.status.success(),
-        "{what}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8_lossy(&out.stdout).into_owned()
-}
-
-/// The printed table: stdout without its last line (the timing line).
-fn printed_table(stdout: &str) -> String {
-    let lines: Vec<&str> = stdout.lines().collect();
-    assert!(lines.len() > 4, "{stdout}");
-    lines[..lines.len() - 1].join("\n")
-}
+/// The small sweep of the sharding tests (see [`common::SMALL_SWEEP`]).
+const SMALL: &[&str] = common::SMALL_SWEEP;
+const SAME: [&str; 5] = common::SAME_OUTPUTS;
 
 /// Run shard `k/m` of [`SMALL`] (one thread) into `dir/name`.
 fn shard(dir: &Path, k: usize, m: usize, name: &str) {
