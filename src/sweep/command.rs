@@ -194,6 +194,7 @@ pub fn run(cmd: &SweepCmd) -> Result<ExitCode> {
             &kinds,
             &toml,
             &done.results,
+            &super::report::sweep_csv(&done.results, &cfg),
         )?),
     };
     let rate = Throughput::new(

@@ -17,7 +17,8 @@ use super::manifest::ShardManifest;
 use super::read::parse_sweep_csv;
 use super::shard::Shard;
 use super::throughput::{MergedThroughput, Throughput};
-use super::{outputs, provenance, TrialResult};
+use super::{outputs, provenance, SweepConfig, TrialResult};
+use amsim_controller::ControllerKind;
 use anyhow::{anyhow, bail, Context, Result};
 use clap::Args;
 use std::path::{Path, PathBuf};
@@ -105,67 +106,28 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<Merged> {
             parts[0].dir.join(super::manifest::FILE).display()
         )
     })?;
-    let mut scenario = None;
+    // Read and check the shards on all cores (the rows' parsing dominates); errors are
+    // reported for the first failing shard in shard order.
+    let loaded = on_threads(parts.len(), |i| load(&parts[i], &cfg, &kinds));
     let mut results: Vec<TrialResult> = Vec::with_capacity(cfg.trials * kinds.len());
+    let mut csv = String::new();
     let mut throughputs = Vec::with_capacity(parts.len());
-    for p in &parts {
-        let toml_path = p.dir.join("scenario.toml");
-        let toml = std::fs::read_to_string(&toml_path)
-            .with_context(|| format!("cannot read {}", toml_path.display()))?;
-        if provenance::sha256_hex(toml.as_bytes()) != p.manifest.scenario_sha256 {
-            bail!(
-                "{}: its SHA-256 is not the scenario_sha256 of {} (the file was changed after \
-                 the shard ran)",
-                toml_path.display(),
-                p.dir.join(super::manifest::FILE).display()
-            );
+    let mut scenario = None;
+    for l in loaded {
+        let l = l?;
+        if csv.is_empty() {
+            csv.push_str(l.csv.lines().next().unwrap_or_default());
+            csv.push('\n');
         }
-        scenario.get_or_insert(toml);
-        let csv_path = p.dir.join("sweep.csv");
-        let text = std::fs::read_to_string(&csv_path)
-            .with_context(|| format!("cannot read {}", csv_path.display()))?;
-        if provenance::sha256_hex(text.as_bytes()) != p.manifest.sweep_csv_sha256 {
-            bail!(
-                "{}: its SHA-256 is not the sweep_csv_sha256 of {} (rows changed, lost or \
-                 unfinished after the shard ran)",
-                csv_path.display(),
-                p.dir.join(super::manifest::FILE).display()
-            );
-        }
-        let rows = parse_sweep_csv(&text, &cfg, &csv_path.display().to_string())
-            .map_err(anyhow::Error::msg)?;
-        let t = p.manifest.trial_indices;
-        let expected = (t.end - t.start) * kinds.len();
-        if rows.len() != expected {
-            bail!(
-                "{}: {} rows, but trials {}..{} x {} controllers are {expected} (an unfinished \
-                 or truncated shard?)",
-                csv_path.display(),
-                rows.len(),
-                t.start,
-                t.end,
-                kinds.len()
-            );
-        }
-        for (j, r) in rows.iter().enumerate() {
-            let (trial, kind) = (t.start + j / kinds.len(), kinds[j % kinds.len()]);
-            if r.trial.index != trial || r.kind != kind {
-                bail!(
-                    "{} line {}: trial {} {}, expected trial {trial} {} (rows out of order, or of \
-                     another shard)",
-                    csv_path.display(),
-                    j + 2,
-                    r.trial.index,
-                    r.kind.name(),
-                    kind.name()
-                );
-            }
-        }
-        results.extend(rows);
-        throughputs.push(Throughput::read(&p.dir).map_err(anyhow::Error::msg)?);
+        // Each shard's text is the rendering of its rows (checked by `parse_sweep_csv`), and
+        // a row renders alone: the rows in shard order are the unsharded sweep.csv.
+        csv.push_str(l.csv.split_once('\n').map_or("", |(_, rows)| rows));
+        results.extend(l.rows);
+        throughputs.push(l.throughput);
+        scenario.get_or_insert(l.scenario);
     }
     let scenario = scenario.unwrap_or_default();
-    let table = outputs::write_complete(out, &cfg, &kinds, &scenario, &results)?;
+    let table = outputs::write_complete(out, &cfg, &kinds, &scenario, &results, &csv)?;
     Ok(Merged {
         table,
         throughputs,
@@ -173,6 +135,102 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<Merged> {
         trials: cfg.trials,
         controllers: kinds.len(),
     })
+}
+
+/// A shard's files, read and checked.
+struct Loaded {
+    scenario: String,
+    csv: String,
+    rows: Vec<TrialResult>,
+    throughput: Throughput,
+}
+
+/// Read shard `p`'s files and check them against its manifest and the sweep `cfg` × `kinds`.
+fn load(p: &Part, cfg: &SweepConfig, kinds: &[ControllerKind]) -> Result<Loaded> {
+    let toml_path = p.dir.join("scenario.toml");
+    let scenario = std::fs::read_to_string(&toml_path)
+        .with_context(|| format!("cannot read {}", toml_path.display()))?;
+    if provenance::sha256_hex(scenario.as_bytes()) != p.manifest.scenario_sha256 {
+        bail!(
+            "{}: its SHA-256 is not the scenario_sha256 of {} (the file was changed after the \
+             shard ran)",
+            toml_path.display(),
+            p.dir.join(super::manifest::FILE).display()
+        );
+    }
+    let csv_path = p.dir.join("sweep.csv");
+    let csv = std::fs::read_to_string(&csv_path)
+        .with_context(|| format!("cannot read {}", csv_path.display()))?;
+    if provenance::sha256_hex(csv.as_bytes()) != p.manifest.sweep_csv_sha256 {
+        bail!(
+            "{}: its SHA-256 is not the sweep_csv_sha256 of {} (rows changed, lost or \
+             unfinished after the shard ran)",
+            csv_path.display(),
+            p.dir.join(super::manifest::FILE).display()
+        );
+    }
+    let rows =
+        parse_sweep_csv(&csv, cfg, &csv_path.display().to_string()).map_err(anyhow::Error::msg)?;
+    let t = p.manifest.trial_indices;
+    let expected = (t.end - t.start) * kinds.len();
+    if rows.len() != expected {
+        bail!(
+            "{}: {} rows, but trials {}..{} x {} controllers are {expected} (an unfinished or \
+             truncated shard?)",
+            csv_path.display(),
+            rows.len(),
+            t.start,
+            t.end,
+            kinds.len()
+        );
+    }
+    for (j, r) in rows.iter().enumerate() {
+        let (trial, kind) = (t.start + j / kinds.len(), kinds[j % kinds.len()]);
+        if r.trial.index != trial || r.kind != kind {
+            bail!(
+                "{} line {}: trial {} {}, expected trial {trial} {} (rows out of order, or of \
+                 another shard)",
+                csv_path.display(),
+                j + 2,
+                r.trial.index,
+                r.kind.name(),
+                kind.name()
+            );
+        }
+    }
+    let throughput = Throughput::read(&p.dir).map_err(anyhow::Error::msg)?;
+    Ok(Loaded {
+        scenario,
+        csv,
+        rows,
+        throughput,
+    })
+}
+
+/// `f(0..n)` on one thread per available core; the results in index order.
+fn on_threads<T: Send>(n: usize, f: impl Fn(usize) -> T + Sync) -> Vec<T> {
+    let threads = super::resolve_threads(0).min(n).max(1);
+    let mut slots: Vec<Option<T>> = (0..n).map(|_| None).collect();
+    std::thread::scope(|s| {
+        let f = &f;
+        let handles: Vec<_> = (0..threads)
+            .map(|t| {
+                s.spawn(move || {
+                    (t..n)
+                        .step_by(threads)
+                        .map(|i| (i, f(i)))
+                        .collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        for h in handles {
+            match h.join() {
+                Ok(done) => done.into_iter().for_each(|(i, v)| slots[i] = Some(v)),
+                Err(panic) => std::panic::resume_unwind(panic),
+            }
+        }
+    });
+    slots.into_iter().flatten().collect()
 }
 
 fn refuse_shard_as_output(dirs: &[PathBuf], out: &Path) -> Result<()> {

@@ -17,18 +17,21 @@ fn write(dir: &Path, name: &str, text: &str) -> Result<()> {
 
 /// Write the outputs of the complete sweep `cfg` × `kinds` (results in trial order, then in
 /// the order of `kinds`) on the base scenario `scenario_toml` into `out`; returns the summary
-/// table to print. A plot that cannot be drawn is a warning, not an error.
+/// table to print. `sweep_csv` is the text of `sweep.csv`, [`report::sweep_csv`] of `results`
+/// (the merge passes the shards' verified rows instead of rendering them again). A plot that
+/// cannot be drawn is a warning, not an error.
 pub fn write_complete(
     out: &Path,
     cfg: &SweepConfig,
     kinds: &[ControllerKind],
     scenario_toml: &str,
     results: &[TrialResult],
+    sweep_csv: &str,
 ) -> Result<String> {
     std::fs::create_dir_all(out)
         .with_context(|| format!("cannot create output directory {}", out.display()))?;
     let summaries = report::summarize(results, kinds);
-    write(out, "sweep.csv", &report::sweep_csv(results, cfg))?;
+    write(out, "sweep.csv", sweep_csv)?;
     write(out, "summary.csv", &report::summary_csv(&summaries))?;
     write(out, "scenario.toml", scenario_toml)?;
     if let Err(e) = plots::write_all(out, results, &summaries) {

@@ -2,7 +2,7 @@
 //! (success rate, p50/p90/max of the force and position errors) as a printed table and as
 //! `summary.csv`.
 
-use super::stats::percentile;
+use super::stats::percentiles;
 use super::{SweepConfig, TrialResult};
 use amsim_controller::ControllerKind;
 use std::fmt::Write as _;
@@ -88,7 +88,7 @@ pub fn summarize(results: &[TrialResult], kinds: &[ControllerKind]) -> Vec<Summa
             let mine: Vec<&TrialResult> = results.iter().filter(|r| r.kind == kind).collect();
             let pct = |f: fn(&TrialResult) -> f64| {
                 let v: Vec<f64> = mine.iter().map(|r| f(r)).collect();
-                [0.5, 0.9, 1.0].map(|p| percentile(&v, p).unwrap_or(f64::NAN))
+                percentiles(&v, [0.5, 0.9, 1.0]).unwrap_or([f64::NAN; 3])
             };
             Summary {
                 kind,
@@ -107,15 +107,38 @@ pub fn summarize(results: &[TrialResult], kinds: &[ControllerKind]) -> Vec<Summa
         .collect()
 }
 
-fn num(v: f64) -> String {
-    if v.is_finite() {
-        format!("{v}")
-    } else if v.is_nan() {
-        "nan".into()
-    } else if v > 0.0 {
-        "inf".into()
-    } else {
-        "-inf".into()
+/// An `f64` as the CSVs write it: Rust's shortest round-trip form (parsing it back gives the
+/// same bits), `inf`, `-inf` or `nan`; written in place (no allocation per cell).
+struct Num(f64);
+
+impl std::fmt::Display for Num {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let v = self.0;
+        if v.is_finite() {
+            write!(f, "{v}")
+        } else if v.is_nan() {
+            f.write_str("nan")
+        } else if v > 0.0 {
+            f.write_str("inf")
+        } else {
+            f.write_str("-inf")
+        }
+    }
+}
+
+fn num(v: f64) -> Num {
+    Num(v)
+}
+
+/// An optional number: empty when `None`.
+struct OptNum(Option<f64>);
+
+impl std::fmt::Display for OptNum {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.0 {
+            Some(v) => Num(v).fmt(f),
+            None => Ok(()),
+        }
     }
 }
 
@@ -138,7 +161,7 @@ pub fn sweep_csv(results: &[TrialResult], cfg: &SweepConfig) -> String {
             num(cfg.attitude_bound),
             num(cfg.position_sigma),
             st.diverged_at.is_some(),
-            st.diverged_at.map(num).unwrap_or_default(),
+            OptNum(st.diverged_at),
             st.success(),
             num(st.rho_approach),
             num(st.rho_tracking),

@@ -129,13 +129,21 @@ fn nan_max(a: f64, b: f64) -> f64 {
 
 /// The nearest-rank percentile `p` (0 < p ≤ 1) of `values` (NaN sorts last); `None` if empty.
 pub fn percentile(values: &[f64], p: f64) -> Option<f64> {
+    percentiles(values, [p]).map(|[v]| v)
+}
+
+/// The nearest-rank percentiles `ps` of `values` (one sort for all of them); `None` if empty.
+pub fn percentiles<const N: usize>(values: &[f64], ps: [f64; N]) -> Option<[f64; N]> {
     if values.is_empty() {
         return None;
     }
     let mut v = values.to_vec();
-    v.sort_by(f64::total_cmp);
-    let rank = (p * v.len() as f64).ceil().max(1.0) as usize;
-    Some(v[rank.min(v.len()) - 1])
+    // Elements that compare equal under total_cmp have the same bits: unstable is exact.
+    v.sort_unstable_by(f64::total_cmp);
+    Some(ps.map(|p| {
+        let rank = (p * v.len() as f64).ceil().max(1.0) as usize;
+        v[rank.min(v.len()) - 1]
+    }))
 }
 
 #[cfg(test)]
@@ -151,6 +159,7 @@ mod tests {
         assert_eq!(percentile(&[3.0], 0.5), Some(3.0));
         assert_eq!(percentile(&[1.0, f64::INFINITY], 0.9), Some(f64::INFINITY));
         assert_eq!(percentile(&[], 0.5), None);
+        assert_eq!(percentiles(&v, [0.5, 0.9, 1.0]), Some([5.0, 9.0, 10.0]));
     }
 
     fn row(t: f64, y: f64, f: f64, fd: f64) -> Sample {
