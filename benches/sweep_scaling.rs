@@ -11,7 +11,7 @@
 //!    time against the `run_s` they report in `summary.json` — the process start, scenario,
 //!    binary hash and output writing a cluster task pays on top of its runs.
 //! 3. **Shard + merge on a real sweep**: the same sweep unsharded (all cores) against 8 shards
-//!    (one thread each, one process per core at a time) plus `amsim sweep merge`, wall times.
+//!    (one thread each, in a pool of one process per core) plus `amsim sweep merge`, wall times.
 //! 4. **Merge of 64 shards of 1000 trials** (320 000 rows), made cheaply with 3-sample runs (the
 //!    merge's cost depends on rows, not on run time): wall time of `amsim sweep merge` against
 //!    the output writing of the unsharded run of the same sweep (`total_s − run_s`), and a check
@@ -173,31 +173,33 @@ fn overhead(work: &Path, reps: usize) {
     );
 }
 
-/// Run the shard commands `shard(k)` for k in 0..m, `cores` processes at a time.
+/// Run the shard commands `shard(k)` for k in 0..m as a pool of `cores` workers (each starts
+/// the next shard as soon as its last one ended, as `parallel` or a cluster engine would).
 fn run_shards(
     work: &Path,
     m: usize,
     cores: usize,
-    shard: impl Fn(usize) -> Vec<String>,
+    shard: impl Fn(usize) -> Vec<String> + Sync,
 ) -> Duration {
     let t = Instant::now();
-    let mut k = 0;
-    while k < m {
-        let wave: Vec<_> = (k..m.min(k + cores))
-            .map(|j| {
-                amsim()
-                    .args(shard(j))
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    std::thread::scope(|s| {
+        for _ in 0..cores {
+            s.spawn(|| loop {
+                let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                if k >= m {
+                    break;
+                }
+                let status = amsim()
+                    .args(shard(k))
                     .current_dir(work)
                     .stdout(std::process::Stdio::null())
-                    .spawn()
-                    .expect("amsim starts")
-            })
-            .collect();
-        for mut c in wave {
-            assert!(c.wait().expect("amsim runs").success(), "a shard failed");
+                    .status()
+                    .expect("amsim runs");
+                assert!(status.success(), "shard {k} failed");
+            });
         }
-        k += cores;
-    }
+    });
     t.elapsed()
 }
 
@@ -220,7 +222,7 @@ fn same_files(a: &Path, b: &Path) {
 fn shard_and_merge(work: &Path, cores: usize, trials: usize) {
     let m = 8;
     let n = trials.to_string();
-    println!("\n3. shard + merge: {trials} trials x 5 controllers (50 s runs) unsharded on {cores} threads vs {m} shards x 1 thread, {cores} processes at a time, + merge");
+    println!("\n3. shard + merge: {trials} trials x 5 controllers (50 s runs) unsharded on {cores} threads vs {m} shards x 1 thread in a pool of {cores} processes, + merge");
     let full = timed(
         amsim().args(["sweep", "--trials", &n, "--out", "sm-full"]),
         work,
@@ -282,7 +284,7 @@ fn merge_64(work: &Path, cores: usize, reps: usize) {
         a
     });
     println!(
-        "   {m} shard tasks made in {:.1} s ({cores} at a time)",
+        "   {m} shard tasks made in {:.1} s (a pool of {cores} processes)",
         made.as_secs_f64()
     );
     let full: PathBuf = work.join("m64-full");

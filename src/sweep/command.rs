@@ -20,8 +20,9 @@ writes the same sweep.csv, summary.csv, table and plots as the unsharded run, by
 `--shard auto/M` takes K from SLURM_ARRAY_TASK_ID or HQ_TASK_ID (sbatch --array=0-63 /
 hq submit --array 0-63 with auto/64). Give each shard >= 1000 runs (trials x controllers, e.g.
 -n 12800 over 64 shards with 5 controllers = 1000 runs each): a task costs ~0.1 s of its own
-(process start, binary hash, outputs) plus the engine's scheduling (seconds on a busy cluster),
-against ~20 ms of CPU per 50 s run. Recipes and measurements: docs/sweeps.md.";
+(measured 70-90 ms: process start, binary hash, outputs) plus the engine's scheduling (seconds
+on a busy cluster), against 20-40 ms of one core per 50 s run, so 1000 runs keep the overhead
+well under 1 %. Recipes and measurements: docs/sweeps.md.";
 
 /// Arguments of `amsim sweep`.
 #[derive(Args, Clone, Debug)]
