@@ -510,6 +510,33 @@ fn merge_refuses_shards_that_are_not_one_complete_sweep() {
     let e = merge(&["0", "1", "2"], "1");
     assert!(e.contains("--out 1 is the shard directory 1"), "{e}");
     assert!(!work.join("m").exists(), "a refused merge writes nothing");
+    // A shard run by another build is merged, with a warning naming it.
+    copy_dir(&work.join("2"), &work.join("other-build"));
+    let man = std::fs::read_to_string(work.join("other-build/shard.json")).unwrap();
+    let hash = sha256sum(Path::new(env!("CARGO_BIN_EXE_amsim")));
+    std::fs::write(
+        work.join("other-build/shard.json"),
+        man.replace(&hash, &"0".repeat(64)),
+    )
+    .unwrap();
+    let o = amsim(
+        &work,
+        &[
+            "sweep",
+            "merge",
+            "0",
+            "1",
+            "other-build",
+            "--out",
+            "m-other",
+        ],
+    );
+    ok(&o, "merge of another build's shard");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("1 of 3 shards ran on another build") && err.contains("other-build"),
+        "{err}"
+    );
     // The untouched shards still merge.
     ok(
         &amsim(&work, &["sweep", "merge", "2", "0", "1", "--out", "m"]),

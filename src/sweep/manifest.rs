@@ -106,7 +106,9 @@ impl ShardManifest {
         Self {
             format: FORMAT,
             amsim_version: env!("CARGO_PKG_VERSION").to_string(),
-            command_line: std::env::args().collect(),
+            command_line: std::env::args_os()
+                .map(|a| a.to_string_lossy().into_owned())
+                .collect(),
             scenario_sha256: super::provenance::sha256_hex(scenario_toml.as_bytes()),
             sweep_csv_sha256: super::provenance::sha256_hex(sweep_csv.as_bytes()),
             seed: cfg.seed,

@@ -332,28 +332,31 @@ fn compact(v: &[usize]) -> String {
     out.join(", ")
 }
 
+/// One warning per build field (binary hash, target) that differs from the first shard's,
+/// naming the first differing shard and how many differ.
 fn warn_on_mixed_builds(parts: &[Part]) {
     let first = &parts[0];
-    for p in &parts[1..] {
-        for (what, a, b) in [
-            (
-                "binary_sha256",
-                &first.manifest.build.binary_sha256,
-                &p.manifest.build.binary_sha256,
-            ),
-            (
-                "target",
-                &first.manifest.build.target,
-                &p.manifest.build.target,
-            ),
-        ] {
-            if a != b {
-                tracing::warn!(
-                    "{} was run by another build than {} ({what} {b} vs {a}); merging anyway",
-                    p.dir.display(),
-                    first.dir.display()
-                );
-            }
+    type Pick = fn(&ShardManifest) -> &str;
+    let fields: [(&str, Pick); 2] = [
+        ("binary_sha256", |m| &m.build.binary_sha256),
+        ("target", |m| &m.build.target),
+    ];
+    for (what, pick) in fields {
+        let want = pick(&first.manifest);
+        let other: Vec<&Part> = parts[1..]
+            .iter()
+            .filter(|p| pick(&p.manifest) != want)
+            .collect();
+        if let Some(p) = other.first() {
+            tracing::warn!(
+                "{} of {} shards ran on another build than {} ({what} {} vs {want}; first: {}); \
+                 merging anyway",
+                other.len(),
+                parts.len(),
+                first.dir.display(),
+                pick(&p.manifest),
+                p.dir.display()
+            );
         }
     }
 }
