@@ -980,7 +980,8 @@ fn tick_label(v: f64, (lo, hi): (f64, f64)) -> String {
     let text = if magnitude >= 1e6 {
         format!("{v:.2e}")
     } else {
-        let decimals = (-((hi - lo) / 10.0).log10().floor()).clamp(0.0, 12.0) as usize;
+        let decimals =
+            (-amsim_plant::maths::log10((hi - lo) / 10.0).floor()).clamp(0.0, 12.0) as usize;
         format!("{v:.decimals$}")
     };
     if text
@@ -1212,7 +1213,7 @@ mod tests {
                 } else if i == 8_000 {
                     f64::NAN
                 } else {
-                    (i as f64 * 1e-3).sin()
+                    amsim_plant::maths::sin(i as f64 * 1e-3)
                 },
                 ..Sample::default()
             })

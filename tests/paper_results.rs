@@ -3,6 +3,7 @@
 
 use amsim_controller::metrics::{compute, Metrics};
 use amsim_controller::{simulate, ControllerKind, RunLog, Sample, Scenario};
+use amsim_plant::maths;
 
 fn run(kind: ControllerKind) -> (RunLog, Metrics) {
     let sc = Scenario::paper();
@@ -59,8 +60,8 @@ fn gftsm_steady_offset_is_what_the_saturated_reaching_law_predicts() {
     let a = f64::from(g.p) / f64::from(g.q);
     let mut e: f64 = s_star / g.alpha;
     for _ in 0..50 {
-        let f = g.alpha * e + e.powf(a) / g.beta - s_star;
-        let df = g.alpha + a * e.powf(a - 1.0) / g.beta;
+        let f = g.alpha * e + maths::powf(e, a) / g.beta - s_star;
+        let df = g.alpha + a * maths::powf(e, a - 1.0) / g.beta;
         e -= f / df;
     }
     let (log, _) = run(ControllerKind::Gftsm);
@@ -89,7 +90,7 @@ fn eso_error_in_the_stable_stage_matches_the_analytic_bound() {
     // G(jω) at ω = 1: numerator −jω(jω − η1), denominator (jω)² − η1 jω − η2.
     let (w, amp) = (1.0_f64, 2.0);
     let num = w * (w * w + eta1 * eta1).sqrt(); // |jω (jω − η1)| = ω·|jω − η1|
-    let den = ((-w * w - eta2).powi(2) + (eta1 * w).powi(2)).sqrt();
+    let den = (maths::powi(-w * w - eta2, 2) + maths::powi(eta1 * w, 2)).sqrt();
     let analytic = amp * num / den;
     assert!((analytic - 0.10025).abs() < 1e-4, "{analytic}");
     let (_, m) = run(ControllerKind::Cngftsm);

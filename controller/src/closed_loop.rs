@@ -12,6 +12,7 @@
 //! calling crate's codegen units and cost up to 6 % per sample. Inlining never changes a result.
 
 use crate::law::{ControlLaw, ControllerKind, LawState};
+use crate::maths;
 use crate::observer::{Observer, ObserverState};
 use crate::reference::ReferenceConfig;
 use crate::sample::Sample;
@@ -303,7 +304,7 @@ pub fn assemble_sample(
         uz_cmd: c.virt[2],
         phi_d: d.phi_d,
         theta_d: d.theta_d,
-        F: params.m * params.g * x[4].tan(),
+        F: params.m * params.g * maths::tan(x[4]),
         F_d: out.reference.force,
         Fx_thrust: thrust_x(c.u[0], s.angles()),
         Dx_m: truth.d_m[0],

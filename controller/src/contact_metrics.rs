@@ -2,6 +2,7 @@
 //! force F_meas, the true force F_contact and the paper's estimate F = m g tan θ hold F_d in
 //! the regulation window, and how far the estimate is from the true force.
 
+use crate::maths;
 use crate::sample::Sample;
 use serde::Serialize;
 
@@ -54,7 +55,7 @@ pub fn compute(rows: &[Sample], window: [f64; 2]) -> Option<ContactMetrics> {
         max_error_measured: max(&|r| (r.F_meas - r.F_d).abs()),
         max_error_true: max(&|r| (r.F_contact - r.F_d).abs()),
         max_error_estimate: max(&|r| (r.F - r.F_d).abs()),
-        rms_error_measured: mean(&|r| (r.F_meas - r.F_d).powi(2)).sqrt(),
+        rms_error_measured: mean(&|r| maths::powi(r.F_meas - r.F_d, 2)).sqrt(),
         estimate_bias: mean(&|r| r.F - r.F_contact),
         max_estimate_vs_true: max(&|r| (r.F - r.F_contact).abs()),
         max_relative_error_measured: max(&|r| {

@@ -1,5 +1,6 @@
 //! Exact zero-order-hold discretisation of small linear systems (matrix exponential).
 
+use crate::maths;
 /// A square matrix of size `N`, row-major.
 pub type Mat<const N: usize> = [[f64; N]; N];
 
@@ -24,11 +25,11 @@ fn norm1<const N: usize>(a: &Mat<N>) -> f64 {
 pub fn expm<const N: usize>(a: &Mat<N>) -> Mat<N> {
     let n = norm1(a);
     let s = if n > 0.5 {
-        (n / 0.5).log2().ceil() as i32
+        maths::log2(n / 0.5).ceil() as i32
     } else {
         0
     };
-    let scale = 0.5f64.powi(s);
+    let scale = maths::powi(0.5f64, s);
     let a_s: Mat<N> = a.map(|row| row.map(|v| v * scale));
     let mut result = [[0.0; N]; N];
     let mut term = [[0.0; N]; N];
@@ -75,7 +76,10 @@ mod tests {
     fn expm_of_a_rotation_generator_is_a_rotation() {
         let w = 2.5;
         let e = expm(&[[0.0, -w], [w, 0.0]]);
-        let r = [[w.cos(), -w.sin()], [w.sin(), w.cos()]];
+        let r = [
+            [maths::cos(w), -maths::sin(w)],
+            [maths::sin(w), maths::cos(w)],
+        ];
         for i in 0..2 {
             for j in 0..2 {
                 assert!((e[i][j] - r[i][j]).abs() < 1e-14, "{e:?}");
@@ -88,7 +92,7 @@ mod tests {
         // dz = a z + b w: Φ = e^{ah}, Γ = b (e^{ah} − 1)/a.
         let (a, b, h) = (-30.0, 4.0, 0.02);
         let (phi, gam) = zoh2([[a, 0.0], [0.0, 0.0]], [[b, 0.0], [0.0, 0.0]], h);
-        assert!((phi[0][0] - (a * h).exp()).abs() < 1e-15);
-        assert!((gam[0][0] - b * ((a * h).exp() - 1.0) / a).abs() < 1e-15);
+        assert!((phi[0][0] - maths::exp(a * h)).abs() < 1e-15);
+        assert!((gam[0][0] - b * (maths::exp(a * h) - 1.0) / a).abs() < 1e-15);
     }
 }

@@ -22,6 +22,7 @@ pub mod scenario;
 pub mod signals;
 pub mod trig;
 
+pub use amsim_plant::maths;
 pub use closed_loop::{simulate, ClosedLoop, ControllerStack, Divergence, PlantStack, RunLog};
 pub use law::ControllerKind;
 pub use sample::{Sample, COLUMNS};

@@ -1,6 +1,7 @@
 //! Per-run metrics (MODEL.md §8): settle times, position accuracy ρ, force accuracy,
 //! Figure 10's three indices on y, and observer accuracy and delay.
 
+use crate::maths;
 use crate::sample::Sample;
 use amsim_plant::validate;
 use serde::{Deserialize, Serialize};
@@ -241,8 +242,10 @@ pub fn compute(rows: &[Sample], cfg: &MetricsConfig, ref_pos: [f64; 3], h: f64) 
     let ex = |r: &Sample| (r.x - xd).abs();
     let ey = |r: &Sample| (r.y - yd).abs();
     let ez = |r: &Sample| (r.z - zd).abs();
-    let e3 = |r: &Sample| ((r.x - xd).powi(2) + (r.y - yd).powi(2) + (r.z - zd).powi(2)).sqrt();
-    let eyz = |r: &Sample| ((r.y - yd).powi(2) + (r.z - zd).powi(2)).sqrt();
+    let e3 = |r: &Sample| {
+        (maths::powi(r.x - xd, 2) + maths::powi(r.y - yd, 2) + maths::powi(r.z - zd, 2)).sqrt()
+    };
+    let eyz = |r: &Sample| (maths::powi(r.y - yd, 2) + maths::powi(r.z - zd, 2)).sqrt();
     let settle = cfg
         .settle_bands
         .iter()
@@ -342,7 +345,7 @@ mod tests {
         let rows = rows_from(
             |t| Sample {
                 t,
-                y: 1.0 + (-t).exp(),
+                y: 1.0 + maths::exp(-t),
                 z: 1.0,
                 ..Default::default()
             },
@@ -363,8 +366,8 @@ mod tests {
         let rows = rows_from(
             |t| Sample {
                 t,
-                Dz_m: t.sin(),
-                Dhat_z_m: (t - lag).sin(),
+                Dz_m: maths::sin(t),
+                Dhat_z_m: maths::sin(t - lag),
                 ..Default::default()
             },
             30_000,

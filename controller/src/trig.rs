@@ -5,6 +5,7 @@
 //! to both. `sin_cos` gives bit for bit the values of separate `sin` and `cos` calls, so sharing
 //! never changes a result: each piece called on its own computes exactly the same numbers.
 
+use crate::maths;
 /// `sin` and `cos` of the Euler angles `[φ, θ, ψ]`.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct AttitudeTrig {
@@ -18,7 +19,7 @@ impl AttitudeTrig {
     /// The sines and cosines of `angles = [φ, θ, ψ]`.
     #[inline]
     pub fn of(angles: [f64; 3]) -> Self {
-        let [(s0, c0), (s1, c1), (s2, c2)] = angles.map(f64::sin_cos);
+        let [(s0, c0), (s1, c1), (s2, c2)] = angles.map(maths::sin_cos);
         Self {
             sin: [s0, s1, s2],
             cos: [c0, c1, c2],
@@ -37,8 +38,8 @@ mod tests {
             x = (x * 7.77 + 0.31) % 6.0 - 3.0;
             let t = AttitudeTrig::of([x, -x, 0.5 * x]);
             for (i, a) in [x, -x, 0.5 * x].into_iter().enumerate() {
-                assert_eq!(t.sin[i].to_bits(), a.sin().to_bits());
-                assert_eq!(t.cos[i].to_bits(), a.cos().to_bits());
+                assert_eq!(t.sin[i].to_bits(), maths::sin(a).to_bits());
+                assert_eq!(t.cos[i].to_bits(), maths::cos(a).to_bits());
             }
         }
     }

@@ -3,6 +3,7 @@
 //! does not), and the paper configuration unchanged with all of them off.
 
 use amsim_controller::closed_loop::{ClosedLoop, ControllerStack, PlantStack};
+use amsim_controller::maths;
 use amsim_controller::{simulate, ControllerKind, Scenario};
 use amsim_plant::AttitudeNoise;
 
@@ -120,7 +121,7 @@ fn mass_mismatch_changes_the_plant_but_not_the_controllers_model() {
     assert!(dz > 1e-3, "{dz}");
     // The true mass enters the logged force F = m g tan θ.
     let r = &heavy.rows[100];
-    assert_eq!(r.F, 1.8 * 1.25 * 9.8 * r.theta.tan());
+    assert_eq!(r.F, 1.8 * 1.25 * 9.8 * maths::tan(r.theta));
 }
 
 #[test]

@@ -3,6 +3,7 @@
 //! disabled or never-touched wall and equal to the run before the extension (bit for bit), the
 //! board sensor holds its reading between samples and its noise is reproduced by its seed.
 
+use amsim_controller::maths;
 use amsim_controller::{simulate, ControllerKind, Sample, Scenario};
 
 fn wall(overrides: &[&str]) -> Scenario {
@@ -58,7 +59,7 @@ fn in_steady_contact_the_true_force_balances_the_horizontal_thrust() {
         push
     );
     // Penetration = F_n / k (Kelvin–Voigt at rest): tip x = F_n / k beyond the plane x = 0.
-    let tip_x = r.x + sc.contact.arm_length * r.theta.cos() * r.psi.cos();
+    let tip_x = r.x + sc.contact.arm_length * maths::cos(r.theta) * maths::cos(r.psi);
     assert!(
         (tip_x - r.F_contact / sc.contact.stiffness).abs() < 2e-5,
         "{tip_x}"
@@ -150,7 +151,7 @@ fn the_sensor_holds_between_its_samples_and_its_seed_reproduces_the_noise() {
         .map(|r| r.F_meas - r.F_contact)
         .collect();
     let mean = d.iter().sum::<f64>() / d.len() as f64;
-    let sd = (d.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / d.len() as f64).sqrt();
+    let sd = (d.iter().map(|x| maths::powi(x - mean, 2)).sum::<f64>() / d.len() as f64).sqrt();
     assert!((sd - 0.05).abs() < 0.006, "σ = {sd}");
     assert!(mean.abs() < 0.01, "mean {mean}");
 }

@@ -113,7 +113,7 @@ fn yz_error_after_hold(sc: &Scenario, from: u64, len: u64) -> f64 {
         }
     }
     let s = plant.measure(n).state.0;
-    (s[1] - 1.0).hypot(s[2] - 1.0)
+    amsim_plant::maths::hypot(s[1] - 1.0, s[2] - 1.0)
 }
 
 /// Why the realtime tests fly the calm scenario: in process, a held command that the paper

@@ -29,6 +29,7 @@
 //! `T_cmd + (T(t_k) − T_cmd)(τ/h)(1 − e^{−h/τ})`, mapped back to `[U1 … U4]` through the mixer.
 //! With `τ = 0` the rotors follow the clamped command at once.
 
+use crate::maths;
 use crate::validate;
 use serde::{Deserialize, Serialize};
 
@@ -244,9 +245,9 @@ impl Actuators {
             return self.mixer.forward(&cmd);
         }
         if self.decay.0 != h.to_bits() {
-            let e = (-h / tau).exp();
+            let e = maths::exp(-h / tau);
             // (τ/h)(1 − e^{−h/τ}) with exp_m1 for accuracy when h ≪ τ.
-            self.decay = (h.to_bits(), e, -(tau / h) * (-h / tau).exp_m1());
+            self.decay = (h.to_bits(), e, -(tau / h) * maths::exp_m1(-h / tau));
         }
         let (_, e, mean) = self.decay;
         let start = self.thrust;
@@ -344,10 +345,10 @@ mod tests {
         for k in 0..2000 {
             let t = k as f64 * 0.001;
             let u = [
-                60.0 * t.sin(),
-                40.0 * (3.0 * t).cos(),
+                60.0 * maths::sin(t),
+                40.0 * maths::cos(3.0 * t),
                 -25.0,
-                3.0 * (7.0 * t).sin(),
+                3.0 * maths::sin(7.0 * t),
             ];
             let clamped = a.clamped(&u);
             assert!(
@@ -427,12 +428,12 @@ mod tests {
             let seen = a.apply(&step, h);
             impulse += seen[0] / 4.0 * h;
             let t = k as f64 * h;
-            let want = 1.0 - (-t / tau).exp();
+            let want = 1.0 - maths::exp(-t / tau);
             for th in a.thrusts() {
                 assert!((th - want).abs() < 1e-13, "k = {k}: {th} vs {want}");
             }
             // The impulse delivered so far is the integral of 1 − e^{−t/τ}.
-            let want_impulse = t - tau * (1.0 - (-t / tau).exp());
+            let want_impulse = t - tau * (1.0 - maths::exp(-t / tau));
             assert!((impulse - want_impulse).abs() < 1e-13, "k = {k}");
         }
     }

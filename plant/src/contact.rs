@@ -23,6 +23,7 @@
 //! scenario is unchanged bit for bit; an enabled surface that the tip does not touch returns
 //! before any arithmetic reaches the derivative, so it changes nothing either.
 
+use crate::maths;
 use crate::params::PlantParams;
 use crate::state::*;
 use crate::validate;
@@ -217,8 +218,8 @@ impl Surface {
     /// Tool-tip position and velocity for state `x`, world frame.
     pub fn tip(&self, x: &[f64; 12]) -> ([f64; 3], [f64; 3]) {
         let l = self.params.arm_length;
-        let (sth, cth) = x[THETA].sin_cos();
-        let (spsi, cpsi) = x[PSI].sin_cos();
+        let (sth, cth) = maths::sin_cos(x[THETA]);
+        let (spsi, cpsi) = maths::sin_cos(x[PSI]);
         let b1 = [cpsi * cth, spsi * cth, -sth];
         let (dth, dpsi) = (x[Q], x[R]);
         let db1 = [
@@ -251,7 +252,7 @@ impl Surface {
         let fn_ = match c.model {
             ContactModel::KelvinVoigt => c.stiffness * delta + c.damping * ddelta,
             ContactModel::HuntCrossley => {
-                c.stiffness * delta.powf(c.exponent) * (1.0 + c.damping * ddelta)
+                c.stiffness * maths::powf(delta, c.exponent) * (1.0 + c.damping * ddelta)
             }
         }
         .max(0.0);
@@ -260,7 +261,7 @@ impl Surface {
             vtip[1] - vn * self.n[1],
             vtip[2] - vn * self.n[2],
         ];
-        let scale = -c.friction * fn_ / (dot(vt, vt) + c.friction_velocity.powi(2)).sqrt();
+        let scale = -c.friction * fn_ / (dot(vt, vt) + maths::powi(c.friction_velocity, 2)).sqrt();
         let force = [
             fn_ * self.n[0] + scale * vt[0],
             fn_ * self.n[1] + scale * vt[1],
@@ -305,9 +306,9 @@ impl Surface {
 
 /// A world-frame vector in the body frame, `Rᵀ w` with R = Rz(ψ) Ry(θ) Rx(φ).
 pub fn to_body(x: &[f64; 12], w: [f64; 3]) -> [f64; 3] {
-    let (sphi, cphi) = x[PHI].sin_cos();
-    let (sth, cth) = x[THETA].sin_cos();
-    let (spsi, cpsi) = x[PSI].sin_cos();
+    let (sphi, cphi) = maths::sin_cos(x[PHI]);
+    let (sth, cth) = maths::sin_cos(x[THETA]);
+    let (spsi, cpsi) = maths::sin_cos(x[PSI]);
     let b1 = [cpsi * cth, spsi * cth, -sth];
     let b2 = [
         cpsi * sth * sphi - spsi * cphi,
@@ -358,9 +359,9 @@ mod tests {
         x[R] = -0.4;
         let (tip, v) = s.tip(&x);
         let b1 = [
-            0.5f64.cos() * 0.3f64.cos(),
-            0.5f64.sin() * 0.3f64.cos(),
-            -0.3f64.sin(),
+            maths::cos(0.5f64) * maths::cos(0.3f64),
+            maths::sin(0.5f64) * maths::cos(0.3f64),
+            -maths::sin(0.3f64),
         ];
         for i in 0..3 {
             assert!((tip[i] - 0.2 * b1[i]).abs() < 1e-15);
@@ -399,7 +400,7 @@ mod tests {
         let s = Surface::new(&p).unwrap();
         let mut x = state_with_tip_at(0.004);
         x[VX] = 0.1;
-        let want = 1e5 * 0.004f64.powf(1.5) * (1.0 + 2.0 * 0.1);
+        let want = 1e5 * maths::powf(0.004f64, 1.5) * (1.0 + 2.0 * 0.1);
         assert!((s.force(&x).unwrap().normal - want).abs() < 1e-9);
     }
 
@@ -414,8 +415,8 @@ mod tests {
             let ft = [f.force[1], f.force[2]];
             let power = ft[0] * vy + ft[1] * vz;
             assert!(power < 0.0, "friction does work against sliding");
-            let mag = ft[0].hypot(ft[1]);
-            let speed = f64::hypot(vy, vz);
+            let mag = maths::hypot(ft[0], ft[1]);
+            let speed = maths::hypot(vy, vz);
             let want = 0.3 * f.normal * speed / (speed * speed + 1e-4).sqrt();
             assert!((mag - want).abs() < 1e-12);
             assert!(mag <= 0.3 * f.normal);
@@ -436,12 +437,12 @@ mod tests {
         let th: f64 = 0.2;
         let mut x = [0.0; 12];
         x[THETA] = th;
-        x[X] = 0.003 - 0.2 * th.cos();
+        x[X] = 0.003 - 0.2 * maths::cos(th);
         let f = s.force(&x).unwrap();
         let fnn = f.normal;
         assert!((fnn - 6.0).abs() < 1e-9);
         // r × F with r = (L cθ, 0, −L sθ), F = (−F_n, 0, 0): (0, L sθ F_n, 0); body y = world y.
-        let want_y = 0.2 * th.sin() * fnn;
+        let want_y = 0.2 * maths::sin(th) * fnn;
         assert!((f.moment_body[1] - want_y).abs() < 1e-12);
         assert!(f.moment_body[0].abs() < 1e-15 && f.moment_body[2].abs() < 1e-15);
         let mut p = wall();

@@ -3,6 +3,7 @@
 //! Position channels give an acceleration D/m in m/s²; attitude channels give D in rad/s², added
 //! to eq. (2) as is. Each channel is the sum of a list of [`DisturbanceTerm`]s.
 
+use crate::maths;
 use crate::validate;
 use serde::{Deserialize, Serialize};
 
@@ -128,9 +129,9 @@ impl DisturbanceTerm {
                 if t <= t1 {
                     base
                 } else if t <= t2 {
-                    base + amplitude * (omega * t).cos()
+                    base + amplitude * maths::cos(omega * t)
                 } else {
-                    -base - amplitude * (omega * t).sin()
+                    -base - amplitude * maths::sin(omega * t)
                 }
             }
             Self::Sinusoid {
@@ -138,7 +139,7 @@ impl DisturbanceTerm {
                 omega,
                 phase,
                 offset,
-            } => offset + amplitude * (omega * t + phase).sin(),
+            } => offset + amplitude * maths::sin(omega * t + phase),
         }
     }
 }
@@ -278,16 +279,16 @@ mod tests {
         assert_eq!(p.eval(0.0), [6.0, 6.0, 6.0, 0.5, 0.5, 0.5]);
         assert_eq!(p.eval(10.0)[0], 6.0, "t = 10 belongs to the first branch");
         let t = 15.0_f64;
-        assert_eq!(p.eval(t)[1], 6.0 + 2.0 * t.cos());
-        assert_eq!(p.eval(t)[3], 0.5 + 0.3 * (0.5 * t).cos());
+        assert_eq!(p.eval(t)[1], 6.0 + 2.0 * maths::cos(t));
+        assert_eq!(p.eval(t)[3], 0.5 + 0.3 * maths::cos(0.5 * t));
         assert_eq!(
             p.eval(20.0)[2],
-            6.0 + 2.0 * 20f64.cos(),
+            6.0 + 2.0 * maths::cos(20f64),
             "t = 20 is the second branch"
         );
         let t = 33.0_f64;
-        assert_eq!(p.eval(t)[2], -6.0 - 2.0 * t.sin());
-        assert_eq!(p.eval(t)[5], -0.5 - 0.3 * (0.5 * t).sin());
+        assert_eq!(p.eval(t)[2], -6.0 - 2.0 * maths::sin(t));
+        assert_eq!(p.eval(t)[5], -0.5 - 0.3 * maths::sin(0.5 * t));
     }
 
     #[test]
@@ -304,7 +305,7 @@ mod tests {
         ];
         let t = 0.7_f64;
         let v = d.profile().eval(t);
-        assert_eq!(v[1], 1.5 + (-0.5 + 2.0 * (3.0 * t + 0.25).sin()));
+        assert_eq!(v[1], 1.5 + (-0.5 + 2.0 * maths::sin(3.0 * t + 0.25)));
         assert_eq!([v[0], v[2], v[3], v[4], v[5]], [0.0; 5]);
     }
 

@@ -1,6 +1,7 @@
 //! The equations of motion, eqs. (1) and (2) of the paper (MODEL.md §1).
 
 use crate::disturbance::DisturbanceSample;
+use crate::maths;
 use crate::params::PlantParams;
 use crate::state::*;
 
@@ -11,9 +12,9 @@ pub type Input = [f64; 4];
 /// Time derivative of the state for inputs `u` and disturbance values `d`.
 #[inline]
 pub fn derivative(par: &PlantParams, x: &[f64; 12], u: &Input, d: &DisturbanceSample) -> [f64; 12] {
-    let (sphi, cphi) = x[PHI].sin_cos();
-    let (sth, cth) = x[THETA].sin_cos();
-    let (spsi, cpsi) = x[PSI].sin_cos();
+    let (sphi, cphi) = maths::sin_cos(x[PHI]);
+    let (sth, cth) = maths::sin_cos(x[THETA]);
+    let (spsi, cpsi) = maths::sin_cos(x[PSI]);
     let thrust_m = u[0] / par.m;
     let drag_m = par.kt / par.m;
     let gyro = par.gyroscopic([x[P], x[Q], x[R]]);
@@ -37,7 +38,7 @@ pub fn derivative(par: &PlantParams, x: &[f64; 12], u: &Input, d: &DisturbanceSa
 #[inline]
 pub fn thrust_x(u1: f64, angles: [f64; 3]) -> f64 {
     let [phi, theta, psi] = angles;
-    u1 * (phi.cos() * theta.sin() * psi.cos() + phi.sin() * psi.sin())
+    u1 * (maths::cos(phi) * maths::sin(theta) * maths::cos(psi) + maths::sin(phi) * maths::sin(psi))
 }
 
 #[cfg(test)]

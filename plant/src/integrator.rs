@@ -40,17 +40,18 @@ fn axpy<const N: usize>(x: &[f64; N], a: f64, k: &[f64; N]) -> [f64; N] {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::maths;
 
     /// Harmonic oscillator with a time-dependent forcing: x'' = -x + cos(2t), x(0)=1, x'(0)=0.
     /// Exact solution: x = (4/3) cos t - (1/3) cos 2t.
     fn error_at_t1(steps: u32) -> f64 {
-        let mut f = |t: f64, y: &[f64; 2]| [y[1], -y[0] + (2.0 * t).cos()];
+        let mut f = |t: f64, y: &[f64; 2]| [y[1], -y[0] + maths::cos(2.0 * t)];
         let h = 1.0 / f64::from(steps);
         let mut y = [1.0, 0.0];
         for k in 0..steps {
             y = rk4_step(&mut f, f64::from(k) * h, &y, h);
         }
-        let exact = 4.0 / 3.0 * 1f64.cos() - 1.0 / 3.0 * 2f64.cos();
+        let exact = 4.0 / 3.0 * maths::cos(1f64) - 1.0 / 3.0 * maths::cos(2f64);
         (y[0] - exact).abs()
     }
 
@@ -59,8 +60,8 @@ mod tests {
         let e1 = error_at_t1(10);
         let e2 = error_at_t1(20);
         let e3 = error_at_t1(40);
-        let order1 = (e1 / e2).log2();
-        let order2 = (e2 / e3).log2();
+        let order1 = maths::log2(e1 / e2);
+        let order2 = maths::log2(e2 / e3);
         assert!((3.8..4.2).contains(&order1), "observed order {order1}");
         assert!((3.8..4.2).contains(&order2), "observed order {order2}");
     }

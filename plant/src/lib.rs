@@ -14,6 +14,7 @@ pub mod contact;
 pub mod disturbance;
 pub mod dynamics;
 pub mod integrator;
+pub mod maths;
 pub mod mismatch;
 pub mod noise;
 pub mod params;

@@ -6,6 +6,7 @@
 //! bit by any runtime that knows the seed — in-process, FMU (state restore included) or IPC —
 //! and sample `k` of one channel never depends on how many draws another channel made.
 
+use crate::maths;
 /// The SplitMix64 finaliser: a bijective 64-bit mix with full avalanche.
 #[inline]
 fn mix64(mut z: u64) -> u64 {
@@ -40,7 +41,7 @@ pub fn uniform(seed: u64, stream: u64, index: u64) -> f64 {
 pub fn normal(seed: u64, stream: u64, index: u64) -> f64 {
     let u1 = uniform(seed, stream.wrapping_mul(2), index);
     let u2 = uniform(seed, stream.wrapping_mul(2).wrapping_add(1), index);
-    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+    (-2.0 * maths::ln(u1)).sqrt() * maths::cos(std::f64::consts::TAU * u2)
 }
 
 /// A uniform number in `[-1, 1)` for key `(seed, stream, index)` (bounded noise, e.g. the

@@ -172,6 +172,7 @@ fn disturbance_cached(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::maths;
 
     #[test]
     fn free_fall_with_drag_matches_the_analytic_solution() {
@@ -184,7 +185,7 @@ mod tests {
             plant.advance(k as f64 * h, h, &[0.0; 4]);
         }
         let c = par.kt / par.m;
-        let exact = -(par.g / c) * (1.0 - (-c).exp());
+        let exact = -(par.g / c) * (1.0 - maths::exp(-c));
         assert!((plant.state().0[crate::state::VZ] - exact).abs() < 1e-12);
     }
 
@@ -208,7 +209,7 @@ mod tests {
     fn static_push(model: crate::contact::ContactModel, k: f64, c: f64) -> (f64, f64, f64) {
         let par = PlantParams::default();
         let force = 3.0;
-        let theta = (force / (par.m * par.g)).atan();
+        let theta = maths::atan(force / (par.m * par.g));
         let contact = ContactParams {
             enabled: true,
             model,
@@ -219,14 +220,14 @@ mod tests {
         };
         let mut x0 = State::default();
         x0.0[crate::state::THETA] = theta;
-        x0.0[crate::state::X] = -contact.arm_length * theta.cos();
+        x0.0[crate::state::X] = -contact.arm_length * maths::cos(theta);
         let mut plant = Plant::new(par, &Disturbance::none(), x0, 1).with_contact(&contact);
-        let u = [par.m * par.g / theta.cos(), 0.0, 0.0, 0.0];
+        let u = [par.m * par.g / maths::cos(theta), 0.0, 0.0, 0.0];
         for k in 0..5000 {
             plant.advance(k as f64 * 0.001, 0.001, &u);
         }
         let f = plant.contact().expect("in contact");
-        (f.normal, f.penetration, par.m * par.g * theta.tan())
+        (f.normal, f.penetration, par.m * par.g * maths::tan(theta))
     }
 
     #[test]
@@ -239,7 +240,7 @@ mod tests {
         let (fn_, delta, want) = static_push(ContactModel::HuntCrossley, 1e5, 50.0);
         assert!((fn_ - want).abs() < 1e-9, "{fn_}");
         assert!(
-            (delta - (want / 1e5).powf(1.0 / 1.5)).abs() < 1e-12,
+            (delta - maths::powf(want / 1e5, 1.0 / 1.5)).abs() < 1e-12,
             "{delta}"
         );
     }

@@ -141,6 +141,7 @@ impl SensorNoise {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::maths;
 
     #[test]
     fn off_is_the_true_state_bit_for_bit() {
@@ -179,7 +180,10 @@ mod tests {
         for j in 0..3 {
             // Var of U(−a, a) = a²/3; the bound is nearly reached.
             let var = sum2[j] / count as f64;
-            assert!((var / (0.03f64.powi(2) / 3.0) - 1.0).abs() < 0.02, "{var}");
+            assert!(
+                (var / (maths::powi(0.03f64, 2) / 3.0) - 1.0).abs() < 0.02,
+                "{var}"
+            );
             assert!(max[j] > 0.0299, "{}", max[j]);
         }
     }

@@ -1,5 +1,6 @@
 //! Desired roll and pitch from the virtual inputs (eqs. 5, 20, 21, 23; MODEL.md §5).
 
+use crate::maths;
 use crate::options::AngleInversion;
 
 /// Desired `(φ_d, θ_d)`, ψ_d = 0, φ_d first using the current thrust `u1`.
@@ -17,27 +18,27 @@ pub fn desired_angles(
     let [ux, uy, uz] = virt;
     match kind {
         AngleInversion::ThrustVector => {
-            let theta = force_theta.unwrap_or_else(|| ux.atan2(uz));
-            let phi = (-uy * theta.cos()).atan2(uz);
+            let theta = force_theta.unwrap_or_else(|| maths::atan2(ux, uz));
+            let phi = maths::atan2(-uy * maths::cos(theta), uz);
             (phi, theta)
         }
         _ => {
             let f = |v: f64| match kind {
-                AngleInversion::Asin => v.clamp(-1.0, 1.0).asin(),
-                AngleInversion::Atan => v.atan(),
+                AngleInversion::Asin => maths::asin(v.clamp(-1.0, 1.0)),
+                AngleInversion::Atan => maths::atan(v),
                 _ => {
                     if v < -1.0 {
                         -std::f64::consts::FRAC_PI_2
                     } else if v > 1.0 {
                         std::f64::consts::FRAC_PI_2
                     } else {
-                        v.atan()
+                        maths::atan(v)
                     }
                 }
             };
             let y = -m * uy / u1;
             let phi = f(y);
-            let theta = force_theta.unwrap_or_else(|| f(m * ux / (u1 * phi.cos())));
+            let theta = force_theta.unwrap_or_else(|| f(m * ux / (u1 * maths::cos(phi))));
             (phi, theta)
         }
     }
@@ -46,7 +47,7 @@ pub fn desired_angles(
 /// Desired pitch of the force law, eq. (5): θ_d = atan(F_d / (m g)).
 #[inline]
 pub fn force_pitch(force: f64, m: f64, g: f64) -> f64 {
-    (force / (m * g)).atan()
+    maths::atan(force / (m * g))
 }
 
 /// Its time derivative for dF_d/dt = `force_rate`.
@@ -77,8 +78,8 @@ mod tests {
         ] {
             let u1 = par.m * uz; // any positive thrust
             let (phi, theta) = desired_angles(AngleInversion::Asin, par.m, u1, [ux, uy, uz], None);
-            assert!((phi.sin() - (-par.m * uy / u1)).abs() < 1e-15);
-            assert!((theta.sin() - par.m * ux / (u1 * phi.cos())).abs() < 1e-15);
+            assert!((maths::sin(phi) - (-par.m * uy / u1)).abs() < 1e-15);
+            assert!((maths::sin(theta) - par.m * ux / (u1 * maths::cos(phi))).abs() < 1e-15);
             let mut x = [0.0; 12];
             x[3] = phi;
             x[4] = theta;
@@ -107,9 +108,9 @@ mod tests {
             [0.0, -0.5, 1.0],
             None,
         );
-        assert_eq!(phi, 0.5f64.atan());
+        assert_eq!(phi, maths::atan(0.5f64));
         let (phi, _) = desired_angles(AngleInversion::Atan, 1.0, 1.0, [0.0, -5.0, 1.0], None);
-        assert_eq!(phi, 5f64.atan());
+        assert_eq!(phi, maths::atan(5f64));
     }
 
     #[test]
@@ -118,7 +119,11 @@ mod tests {
         let (phi, theta) =
             desired_angles(AngleInversion::ThrustVector, 1.0, 1.0, [ux, uy, uz], None);
         // Thrust direction for ψ = 0: (cφ sθ, −sφ, cφ cθ) must be parallel to (ux, uy, uz).
-        let d = [phi.cos() * theta.sin(), -phi.sin(), phi.cos() * theta.cos()];
+        let d = [
+            maths::cos(phi) * maths::sin(theta),
+            -maths::sin(phi),
+            maths::cos(phi) * maths::cos(theta),
+        ];
         let n = (ux * ux + uy * uy + uz * uz).sqrt();
         for (a, b) in d.iter().zip([ux / n, uy / n, uz / n]) {
             assert!((a - b).abs() < 1e-15, "{d:?}");

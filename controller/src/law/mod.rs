@@ -14,6 +14,7 @@
 //! Integrators (CPID, IBC) are advanced after the command is computed, `I_{k+1} = I_k + h e_k`;
 //! the x channel's integrator is frozen in force mode.
 
+use crate::maths;
 pub mod inversion;
 pub mod surface;
 
@@ -162,7 +163,7 @@ impl ForcePitchCache {
             Some((b, theta, sin)) if b == bits => (theta, sin),
             _ => {
                 let theta = force_pitch(force, m, g);
-                let sin = theta.sin();
+                let sin = maths::sin(theta);
                 self.0 = Some((bits, theta, sin));
                 (theta, sin)
             }
@@ -271,7 +272,7 @@ impl ControlLaw {
         r: &ReferenceSample,
     ) -> (Command, LawDiagnostics) {
         let [phi, theta, _] = meas.state.angles();
-        self.compute_tilted(meas, est, r, [phi.cos(), theta.cos()])
+        self.compute_tilted(meas, est, r, [maths::cos(phi), maths::cos(theta)])
     }
 
     /// [`ControlLaw::compute`] with the sines and cosines of the measured angles already
@@ -342,7 +343,7 @@ impl ControlLaw {
             desired_angles(self.options.angle_inversion, m.m, u1, virt, force_theta);
         if let Some((_, sin_theta_d)) = force_pitch {
             // In force mode θ_d is the force law's pitch, so this is sin θ_d.
-            virt[0] = u1 * phi_d.cos() * sin_theta_d / m.m;
+            virt[0] = u1 * maths::cos(phi_d) * sin_theta_d / m.m;
         }
         let desired = [phi_d, theta_d, r.psi];
 

@@ -4,12 +4,13 @@
 //! `v` and the law's sliding variable for one channel.
 
 use crate::gains::{CnsmGains, IbcChannelGains, PidGains, SmcGains};
+use crate::maths;
 use crate::options::{SurfaceDerivative, Switching};
 
 /// `|x|^a sgn(x)`.
 #[inline]
 pub fn sig(x: f64, a: f64) -> f64 {
-    x.abs().powf(a).copysign(x)
+    maths::powf(x.abs(), a).copysign(x)
 }
 
 /// The switching function: `sat(s/ε)` or `sgn(s/ε)` (with sgn 0 = 0).
@@ -76,7 +77,7 @@ impl Ngftsm {
         let pw = if g.p == g.q {
             1.0
         } else {
-            ae.powf(self.ratio - 1.0)
+            maths::powf(ae, self.ratio - 1.0)
         };
         let terminal = pw * e; // |e|^(p/q) sgn e
         let s = de + g.alpha * e + self.inv_beta * terminal;
@@ -165,11 +166,11 @@ mod tests {
             ..SmcGains::<false>::PAPER
         };
         let law = Ngftsm::new(g, Switching::Sat, SurfaceDerivative::Exact);
-        let e = |t: f64| 0.3 * (2.0 * t).sin() - 0.05;
-        let de = |t: f64| 0.6 * (2.0 * t).cos();
+        let e = |t: f64| 0.3 * maths::sin(2.0 * t) - 0.05;
+        let de = |t: f64| 0.6 * maths::cos(2.0 * t);
         let surface_terms = |t: f64| {
             let ee = e(t);
-            g.alpha * ee + ee.abs().powf(5.0 / 3.0).copysign(ee) / g.beta
+            g.alpha * ee + maths::powf(ee.abs(), 5.0 / 3.0).copysign(ee) / g.beta
         };
         let dt = 1e-6;
         for i in 0..200 {
@@ -228,9 +229,11 @@ mod tests {
         let (v, s) = law.bracket(e, de);
         let dde = -v;
         let ratio = 5.0 / 3.0;
-        let ds = de + (1.0 / 1.5) * ratio * de.abs().powf(ratio - 1.0) * dde;
-        let expect =
-            -(1.0 / 1.5) * ratio * de.abs().powf(ratio - 1.0) * (2.0 * s + 10.0 * (s / 2.0));
+        let ds = de + (1.0 / 1.5) * ratio * maths::powf(de.abs(), ratio - 1.0) * dde;
+        let expect = -(1.0 / 1.5)
+            * ratio
+            * maths::powf(de.abs(), ratio - 1.0)
+            * (2.0 * s + 10.0 * (s / 2.0));
         assert!((ds - expect).abs() < 1e-12);
     }
 

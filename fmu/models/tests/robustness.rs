@@ -197,7 +197,7 @@ fn the_direct_value_path_equals_the_variable_table_path() {
         let t = f64::from(k) * h;
         // A made-up but smooth measured trajectory that exercises every input.
         let x: Vec<f64> = (0..12)
-            .map(|i| (0.3 * t + 0.1 * f64::from(i)).sin() * 0.2)
+            .map(|i| amsim_plant::maths::sin(0.3 * t + 0.1 * f64::from(i)) * 0.2)
             .collect();
         Common::set_real(&mut direct, &state_vr, &x).unwrap();
         let mut x_plus = x.clone();

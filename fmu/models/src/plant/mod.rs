@@ -208,7 +208,7 @@ impl PlantFmu {
     pub(crate) fn contact_force(&mut self) -> Result<f64, String> {
         let run = self.running()?;
         let p = run.stack.plant.params();
-        Ok(p.m * p.g * run.stack.plant.state().0[4].tan())
+        Ok(p.m * p.g * amsim_plant::maths::tan(run.stack.plant.state().0[4]))
     }
 
     pub(crate) fn thrust_x(&mut self) -> Result<f64, String> {
