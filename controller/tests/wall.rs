@@ -110,12 +110,17 @@ fn paper_hash() -> u64 {
 }
 
 #[test]
-fn the_paper_run_is_the_run_from_before_the_contact_extension() {
-    // Computed with the same function by the code at d6348dd (the commit this work started
-    // from, before the contact surface existed), all five controllers, 50 001 rows each. Like
-    // every bit-identity claim of amsim it holds on one machine: glibc picks FMA variants of
-    // sin/cos at run time, so another CPU may give other bits for both versions alike.
-    assert_eq!(format!("{:016x}", paper_hash()), "4282c810bf090a89");
+fn the_paper_run_is_pinned_bit_for_bit_on_every_machine() {
+    // The deterministic-maths trajectory (amsim_plant::maths, libm; docs/determinism.md): all
+    // five controllers, 50 001 rows each, hashed bit for bit. It must hold on any x86_64 or
+    // aarch64 Linux, whatever the CPU's FMA support, debug or release. A change that moves
+    // it moves the paper run: say why in the commit and regenerate it deliberately.
+    //
+    // History: with glibc's maths this was 4282c810bf090a89 on an FMA CPU, the same for the
+    // code before the contact surface existed (d6348dd) and after, so the wall extension left
+    // the paper run untouched; the switch to libm moved only last bits (the paper tables print
+    // the same digits).
+    assert_eq!(format!("{:016x}", paper_hash()), "d5b64d80ae6891db");
 }
 
 #[test]

@@ -65,43 +65,60 @@ fn golden(name: &str) -> Vec<u8> {
 }
 
 /// The committed blobs were saved at t = 1 s of the CNGFTSM paper run (after the exchange of
-/// sample 1000), with the row of that sample beside them (`expected-t1s.csv`). Loading them must
-/// give back exactly those values (the plant's state and truth, the controller's published
-/// output), and the loop must go on from there. `amsim_plant-t1s.bin` is the plant's first
-/// interface (GUID v1, read through the upgrade path), `amsim_plant-v2-t1s.bin` the current.
+/// sample 1000). `amsim_plant-t1s.bin` is the plant's first interface (GUID v1, read through the
+/// upgrade path) and is never rewritten; `amsim_plant-v2-t1s.bin` (the current interface) and
+/// `amsim_controller-t1s.bin` are rewritten by [`write_golden_blobs_when_asked`].
+///
+/// Loading them must give back exactly the saved values: every column of the row beside the
+/// current blobs (`expected-t1s.csv`); for the v1 blob, the state it stores, bit for bit as in
+/// the row saved with it (`amsim_plant-t1s.csv`, from before the deterministic maths), and the
+/// whole row it forms with the current controller blob (`expected-v1-t1s.csv`: the controller
+/// recomputes its outputs, and the plant its `F` and truth columns, from the loaded state with
+/// today's maths). The loop must go on from there.
 #[test]
 fn committed_golden_blobs_still_load_with_their_values() {
-    for plant_blob in ["amsim_plant", "amsim_plant-v2"] {
-        golden_loads(plant_blob);
+    let v1 = golden_loads("amsim_plant", "expected-v1-t1s.csv");
+    let (header, saved) = golden_row("amsim_plant-t1s.csv");
+    for name in support::STATE {
+        let i = header.iter().position(|h| *h == name).unwrap();
+        assert_eq!(
+            v1.values()[i].to_bits(),
+            saved[i].to_bits(),
+            "v1 blob: state {name}: loaded {:?}, saved {:?}",
+            v1.values()[i],
+            saved[i]
+        );
     }
+    golden_loads("amsim_plant-v2", "expected-t1s.csv");
 }
 
-fn golden_loads(plant_blob: &str) {
-    let plant = Fmu::load("amsim_plant");
-    let ctl = Fmu::load("amsim_controller");
-    let mut lp = Loop::new(&plant, &ctl, "gftsm");
-    let ps = lp
-        .plant
-        .deserialize_fmu_state(&golden(plant_blob))
-        .expect("plant golden blob");
-    let cs = lp
-        .ctl
-        .deserialize_fmu_state(&golden("amsim_controller"))
-        .expect("controller golden blob");
-    assert!(lp.plant.set_fmu_state(&ps).ok().is_ok());
-    assert!(lp.ctl.set_fmu_state(&cs).ok().is_ok());
-    lp.k = 1000;
-    let row = lp.exchange();
-    let text = String::from_utf8(golden_file("expected-t1s.csv")).unwrap();
+/// The header and the values of a one-row golden CSV.
+fn golden_row(file: &str) -> (Vec<String>, Vec<f64>) {
+    let text = String::from_utf8(golden_file(file)).unwrap();
     let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let header: Vec<String> = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(str::to_string)
+        .collect();
     let values: Vec<f64> = lines
         .next()
         .unwrap()
         .split(',')
         .map(|v| v.parse().unwrap())
         .collect();
-    assert_eq!(header, amsim_controller::COLUMNS);
+    assert_eq!(header, amsim_controller::COLUMNS, "{file}");
+    (header, values)
+}
+
+/// Loads `plant_blob` and the controller blob, checks the row they give against `expected`
+/// bit for bit, runs on to sample 2000 and returns the loaded row.
+fn golden_loads(plant_blob: &str, expected: &str) -> amsim_controller::Sample {
+    let plant = Fmu::load("amsim_plant");
+    let ctl = Fmu::load("amsim_controller");
+    let (mut lp, row) = load_blobs(&plant, &ctl, plant_blob);
+    let (header, values) = golden_row(expected);
     for ((name, want), got) in header.iter().zip(&values).zip(row.values()) {
         assert_eq!(
             got.to_bits(),
@@ -114,11 +131,42 @@ fn golden_loads(plant_blob: &str) {
     assert!(rest
         .iter()
         .all(|r| r.values().iter().all(|v| v.is_finite())));
+    row
 }
 
-/// Writes the current golden blobs and their row (run with `AMSIM_WRITE_GOLDEN=1` after a
-/// deliberate format or interface change, together with a GUID change; keep the earlier
-/// interface's blob and teach the FMU to upgrade it). The plant's v1 blob is never rewritten.
+/// A loop restored from `plant_blob` and the controller blob at sample 1000, and its row.
+fn load_blobs(plant: &Fmu, ctl: &Fmu, plant_blob: &str) -> (Loop, amsim_controller::Sample) {
+    let mut lp = Loop::new(plant, ctl, "gftsm");
+    let ps = lp
+        .plant
+        .deserialize_fmu_state(&golden(plant_blob))
+        .expect("plant golden blob");
+    let cs = lp
+        .ctl
+        .deserialize_fmu_state(&golden("amsim_controller"))
+        .expect("controller golden blob");
+    assert!(lp.plant.set_fmu_state(&ps).ok().is_ok());
+    assert!(lp.ctl.set_fmu_state(&cs).ok().is_ok());
+    lp.k = 1000;
+    let row = lp.exchange();
+    (lp, row)
+}
+
+/// One golden row file.
+fn write_row(dir: &std::path::Path, file: &str, row: &amsim_controller::Sample) {
+    let values: Vec<String> = row.values().iter().map(|v| format!("{v:?}")).collect();
+    let csv = format!(
+        "{}\n{}\n",
+        amsim_controller::COLUMNS.join(","),
+        values.join(",")
+    );
+    std::fs::write(dir.join(file), csv).unwrap();
+}
+
+/// Writes the current golden blobs and their rows (run with `AMSIM_WRITE_GOLDEN=1` after a
+/// deliberate format or interface change, together with a GUID change, or after a deliberate
+/// change of the trajectory; keep the earlier interface's blob and teach the FMU to upgrade
+/// it). The plant's v1 blob and the row saved with it are never rewritten.
 #[test]
 fn write_golden_blobs_when_asked() {
     if std::env::var_os("AMSIM_WRITE_GOLDEN").is_none() {
@@ -136,13 +184,10 @@ fn write_golden_blobs_when_asked() {
     let cb = lp.ctl.serialize_fmu_state(&cs).unwrap();
     std::fs::write(dir.join("amsim_plant-v2-t1s.bin"), pb).unwrap();
     std::fs::write(dir.join("amsim_controller-t1s.bin"), cb).unwrap();
-    let values: Vec<String> = row.values().iter().map(|v| format!("{v:?}")).collect();
-    let csv = format!(
-        "{}\n{}\n",
-        amsim_controller::COLUMNS.join(","),
-        values.join(",")
-    );
-    std::fs::write(dir.join("expected-t1s.csv"), csv).unwrap();
+    write_row(&dir, "expected-t1s.csv", &row);
+    // The v1 plant blob with the controller blob just written.
+    let (_, v1) = load_blobs(&plant, &ctl, "amsim_plant");
+    write_row(&dir, "expected-v1-t1s.csv", &v1);
 }
 
 #[test]
