@@ -62,24 +62,38 @@ fn golden_file(file: &str) -> Vec<u8> {
 }
 
 /// The committed blobs were saved at t = 1 s of the CNGFTSM paper run (after the exchange of
-/// sample 1000), with the row of that sample beside them (`expected-t1s.csv`). Loading them must
-/// give back exactly those values (the plant's state and truth, the controller's published
-/// output), and the loop must go on from there. `<model>-v1-t1s.bin` are the first interfaces
-/// (read through the upgrade paths), `<model>-v2-t1s.bin` the current ones.
+/// sample 1000). `<model>-v2-t1s.bin` are the current interfaces, written by `cargo xtask golden`
+/// with the row of that sample beside them (`expected-t1s.csv`); loading them must give back
+/// every column of that row bit for bit. `<model>-v1-t1s.bin` (the first interfaces, read
+/// through the upgrade paths) and `<model>-v2-glibc-t1s.bin` were saved by builds before the
+/// deterministic maths (docs/determinism.md), with the row `saved-glibc-t1s.csv`, and are never
+/// rewritten. Loading them must give back the
+/// plant state they store bit for bit; the columns the FMUs recompute from it with today's maths
+/// (commands, estimates, `F`, truth) agree with the saved row to rounding. The loop must go on
+/// from every combination.
 #[test]
 fn committed_golden_blobs_still_load_with_their_values() {
-    let csv = golden_file("expected-t1s.csv");
+    let current = golden_file("expected-t1s.csv");
+    golden_loads(
+        "v2 + v2",
+        &golden_file("amsim_plant-v2-t1s.bin"),
+        &golden_file("amsim_controller-v2-t1s.bin"),
+        &current,
+        Match::Exact,
+    );
+    let saved = golden_file("saved-glibc-t1s.csv");
     for (plant_blob, ctl_blob) in [
         ("amsim_plant-v1-t1s.bin", "amsim_controller-v1-t1s.bin"),
-        ("amsim_plant-v2-t1s.bin", "amsim_controller-v2-t1s.bin"),
-        ("amsim_plant-v1-t1s.bin", "amsim_controller-v2-t1s.bin"),
+        ("amsim_plant-v2-glibc-t1s.bin", "amsim_controller-v2-glibc-t1s.bin"),
+        ("amsim_plant-v1-t1s.bin", "amsim_controller-v2-glibc-t1s.bin"),
+        ("amsim_plant-v2-glibc-t1s.bin", "amsim_controller-v1-t1s.bin"),
     ] {
-        let what = format!("{plant_blob} + {ctl_blob}");
         golden_loads(
-            &what,
+            &format!("{plant_blob} + {ctl_blob}"),
             &golden_file(plant_blob),
             &golden_file(ctl_blob),
-            &csv,
+            &saved,
+            Match::StateExactRestRounded,
         );
     }
 }
@@ -110,16 +124,9 @@ fn the_golden_writer_output_loads_in_the_libraries_with_its_row() {
         amsim_fmu_models::ControllerFmu,
     >());
     let csv = get("expected-t1s.csv");
-    golden_loads("written now", &plant, &ctl, &csv);
+    golden_loads("written now", &plant, &ctl, &csv, Match::Exact);
     let want = simulate(&Scenario::paper(), ControllerKind::Cngftsm).rows[1000];
-    let text = String::from_utf8(csv).unwrap();
-    let row: Vec<f64> = text
-        .lines()
-        .nth(1)
-        .unwrap()
-        .split(',')
-        .map(|v| v.parse().unwrap())
-        .collect();
+    let (_, row) = golden_row(&csv);
     assert_eq!(
         row.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
         want.values()
@@ -129,7 +136,39 @@ fn the_golden_writer_output_loads_in_the_libraries_with_its_row() {
     );
 }
 
-fn golden_loads(what: &str, plant_blob: &[u8], ctl_blob: &[u8], csv: &[u8]) {
+/// How a loaded row must match its golden row.
+#[derive(Clone, Copy, PartialEq)]
+enum Match {
+    /// Every column bit for bit.
+    Exact,
+    /// The 12 plant state columns bit for bit; every other column within 1e-9 relative (the
+    /// FMUs recompute them from the loaded state, with other maths than the saved run had).
+    StateExactRestRounded,
+}
+
+/// The header and the values of a one-row golden CSV.
+fn golden_row(csv: &[u8]) -> (Vec<String>, Vec<f64>) {
+    let text = std::str::from_utf8(csv).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<String> = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(str::to_string)
+        .collect();
+    let values: Vec<f64> = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(|v| v.parse().unwrap())
+        .collect();
+    assert_eq!(header, amsim_controller::COLUMNS);
+    (header, values)
+}
+
+/// Loads both blobs, checks the row they give against `csv` as `how` says, runs on to sample
+/// 2000.
+fn golden_loads(what: &str, plant_blob: &[u8], ctl_blob: &[u8], csv: &[u8], how: Match) {
     let plant = Fmu::load("amsim_plant");
     let ctl = Fmu::load("amsim_controller");
     let mut lp = Loop::new(&plant, &ctl, "gftsm");
@@ -145,22 +184,21 @@ fn golden_loads(what: &str, plant_blob: &[u8], ctl_blob: &[u8], csv: &[u8]) {
     assert!(lp.ctl.set_fmu_state(&cs).ok().is_ok());
     lp.k = 1000;
     let row = lp.exchange();
-    let text = std::str::from_utf8(csv).unwrap();
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let values: Vec<f64> = lines
-        .next()
-        .unwrap()
-        .split(',')
-        .map(|v| v.parse().unwrap())
-        .collect();
-    assert_eq!(header, amsim_controller::COLUMNS);
+    let (header, values) = golden_row(csv);
     for ((name, want), got) in header.iter().zip(&values).zip(row.values()) {
-        assert_eq!(
-            got.to_bits(),
-            want.to_bits(),
-            "{what}: {name}: loaded {got:?}, saved {want:?}"
-        );
+        let exact = how == Match::Exact || support::STATE.contains(&name.as_str());
+        if exact {
+            assert_eq!(
+                got.to_bits(),
+                want.to_bits(),
+                "{what}: {name}: loaded {got:?}, saved {want:?}"
+            );
+        } else {
+            assert!(
+                (got - want).abs() <= 1e-9 * want.abs().max(1e-6),
+                "{what}: {name}: recomputed {got:?}, saved {want:?}"
+            );
+        }
     }
     lp.step();
     let rest = lp.run_to(2000);

@@ -43,18 +43,21 @@ fn upgraded<M: Model>(file: &str, legacy: &str) -> Snapshot<M::State> {
 fn current_blobs_re_encode_to_the_same_bytes() {
     current::<ControllerFmu>("amsim_controller-v2-t1s.bin");
     current::<PlantFmu>("amsim_plant-v2-t1s.bin");
+    current::<ControllerFmu>("amsim_controller-v2-glibc-t1s.bin");
+    current::<PlantFmu>("amsim_plant-v2-glibc-t1s.bin");
 }
 
 #[test]
 fn the_first_controller_interface_upgrades_to_the_second_at_the_same_point() {
-    let v2 = current::<ControllerFmu>("amsim_controller-v2-t1s.bin");
+    // Both saved by builds before the deterministic maths, from the same run.
+    let v2 = current::<ControllerFmu>("amsim_controller-v2-glibc-t1s.bin");
     let v1 = upgraded::<ControllerFmu>("amsim_controller-v1-t1s.bin", controller::GUID_V1);
     assert_eq!(v1, v2);
 }
 
 #[test]
 fn the_first_plant_interface_upgrades_to_the_second_at_the_same_point() {
-    let v2 = current::<PlantFmu>("amsim_plant-v2-t1s.bin");
+    let v2 = current::<PlantFmu>("amsim_plant-v2-glibc-t1s.bin");
     let v1 = upgraded::<PlantFmu>("amsim_plant-v1-t1s.bin", plant::GUID_V1);
     assert_eq!(v1, v2);
 }
