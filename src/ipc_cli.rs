@@ -7,7 +7,8 @@
 use crate::law_arg::LawParser;
 use crate::scenario_source;
 use amsim_controller::ControllerKind;
-use amsim_ipc::spec::{Mode, Placement, Role, Timing};
+use amsim_ipc::spec::{Mode, Placement, Timing};
+use amsim_ipc::Role;
 use amsim_ipc::RunOptions;
 use anyhow::{bail, Context, Result};
 use clap::{Args, ValueEnum};
@@ -67,7 +68,7 @@ pub struct RunCmd {
     pub watchdog_ms: Option<u64>,
     /// CPU placement: `none`, `same` (all nodes on the last CPU), `same:N`, `split`
     /// (plant alone, observer + controller on the other CPU), or a list like
-    /// `plant=0,observer=1,controller=1`. Default: `same` (the fastest here, see the README).
+    /// `plant=0,observer=1,controller=1`. Default: `same` (the fastest here, see docs/ipc.md).
     #[arg(long, default_value = "same")]
     pub pin: String,
     /// Run the nodes under SCHED_FIFO at this priority (1–99) where permitted.

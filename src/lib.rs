@@ -8,6 +8,7 @@ pub mod csv;
 pub mod ipc_cli;
 pub mod law_arg;
 pub mod plots;
+pub mod plots_bench;
 pub mod scenario_source;
 pub mod study;
 pub mod sweep;

@@ -7,6 +7,7 @@
 //! ([`signals`]), so they can run in different processes.
 
 #![warn(missing_docs)]
+#![forbid(unsafe_code)]
 
 pub mod closed_loop;
 pub mod contact_metrics;
@@ -22,6 +23,7 @@ pub mod scenario;
 pub mod signals;
 pub mod trig;
 
+pub use amsim_plant::maths;
 pub use closed_loop::{simulate, ClosedLoop, ControllerStack, Divergence, PlantStack, RunLog};
 pub use law::{ControllerKind, UnknownLaw};
 pub use sample::{Sample, COLUMNS};

@@ -3,6 +3,7 @@
 //! disabled or never-touched wall and equal to the run before the extension (bit for bit), the
 //! board sensor holds its reading between samples and its noise is reproduced by its seed.
 
+use amsim_controller::maths;
 use amsim_controller::{simulate, ControllerKind, Sample, Scenario};
 
 fn wall(overrides: &[&str]) -> Scenario {
@@ -58,7 +59,7 @@ fn in_steady_contact_the_true_force_balances_the_horizontal_thrust() {
         push
     );
     // Penetration = F_n / k (Kelvin–Voigt at rest): tip x = F_n / k beyond the plane x = 0.
-    let tip_x = r.x + sc.contact.arm_length * r.theta.cos() * r.psi.cos();
+    let tip_x = r.x + sc.contact.arm_length * maths::cos(r.theta) * maths::cos(r.psi);
     assert!(
         (tip_x - r.F_contact / sc.contact.stiffness).abs() < 2e-5,
         "{tip_x}"
@@ -109,12 +110,17 @@ fn paper_hash() -> u64 {
 }
 
 #[test]
-fn the_paper_run_is_the_run_from_before_the_contact_extension() {
-    // Computed with the same function by the code at d6348dd (the commit this work started
-    // from, before the contact surface existed), all five controllers, 50 001 rows each. Like
-    // every bit-identity claim of amsim it holds on one machine: glibc picks FMA variants of
-    // sin/cos at run time, so another CPU may give other bits for both versions alike.
-    assert_eq!(format!("{:016x}", paper_hash()), "4282c810bf090a89");
+fn the_paper_run_is_pinned_bit_for_bit_on_every_machine() {
+    // The deterministic-maths trajectory (amsim_plant::maths, libm; docs/determinism.md): all
+    // five controllers, 50 001 rows each, hashed bit for bit. It must hold on any x86_64 or
+    // aarch64 Linux, whatever the CPU's FMA support, debug or release. A change that moves
+    // it moves the paper run: say why in the commit and regenerate it deliberately.
+    //
+    // History: with glibc's maths this was 4282c810bf090a89 on an FMA CPU, the same for the
+    // code before the contact surface existed (d6348dd) and after, so the wall extension left
+    // the paper run untouched; the switch to libm moved only last bits (the paper tables print
+    // the same digits).
+    assert_eq!(format!("{:016x}", paper_hash()), "d5b64d80ae6891db");
 }
 
 #[test]
@@ -150,7 +156,7 @@ fn the_sensor_holds_between_its_samples_and_its_seed_reproduces_the_noise() {
         .map(|r| r.F_meas - r.F_contact)
         .collect();
     let mean = d.iter().sum::<f64>() / d.len() as f64;
-    let sd = (d.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / d.len() as f64).sqrt();
+    let sd = (d.iter().map(|x| maths::powi(x - mean, 2)).sum::<f64>() / d.len() as f64).sqrt();
     assert!((sd - 0.05).abs() < 0.006, "σ = {sd}");
     assert!(mean.abs() < 0.01, "mean {mean}");
 }

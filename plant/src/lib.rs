@@ -8,12 +8,14 @@
 //! inputs, so every runtime that calls it (in-process, FMU, IPC) produces the same bits.
 
 #![warn(missing_docs)]
+#![forbid(unsafe_code)]
 
 pub mod actuator;
 pub mod contact;
 pub mod disturbance;
 pub mod dynamics;
 pub mod integrator;
+pub mod maths;
 pub mod mismatch;
 pub mod noise;
 pub mod params;

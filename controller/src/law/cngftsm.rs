@@ -5,6 +5,7 @@
 use super::param::{Bound, GainParam, Gains};
 use super::surface::switch;
 use super::{Compensation, Law};
+use crate::maths;
 use crate::options::{Options, SurfaceDerivative, Switching};
 use crate::scenario::Scenario;
 use amsim_plant::validate;
@@ -200,7 +201,7 @@ impl Ngftsm {
         let pw = if g.p == g.q {
             1.0
         } else {
-            ae.powf(self.ratio - 1.0)
+            maths::powf(ae, self.ratio - 1.0)
         };
         let terminal = pw * e; // |e|^(p/q) sgn e
         let s = de + g.alpha * e + self.inv_beta * terminal;
@@ -273,11 +274,11 @@ mod tests {
             ..SmcGains::<false>::PAPER
         };
         let law = Ngftsm::new(g, Switching::Sat, SurfaceDerivative::Exact);
-        let e = |t: f64| 0.3 * (2.0 * t).sin() - 0.05;
-        let de = |t: f64| 0.6 * (2.0 * t).cos();
+        let e = |t: f64| 0.3 * maths::sin(2.0 * t) - 0.05;
+        let de = |t: f64| 0.6 * maths::cos(2.0 * t);
         let surface_terms = |t: f64| {
             let ee = e(t);
-            g.alpha * ee + ee.abs().powf(5.0 / 3.0).copysign(ee) / g.beta
+            g.alpha * ee + maths::powf(ee.abs(), 5.0 / 3.0).copysign(ee) / g.beta
         };
         let dt = 1e-6;
         for i in 0..200 {

@@ -116,6 +116,7 @@ impl Law for Cnsm {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::maths;
 
     #[test]
     fn cnsm_sliding_variable_obeys_its_reaching_law() {
@@ -129,9 +130,9 @@ mod tests {
         let (v, s) = law.bracket(e, de);
         let dde = -v;
         let ratio = 5.0 / 3.0;
-        let ds = de + (1.0 / 1.5) * ratio * de.abs().powf(ratio - 1.0) * dde;
+        let ds = de + (1.0 / 1.5) * ratio * maths::powf(de.abs(), ratio - 1.0) * dde;
         let expect =
-            -(1.0 / 1.5) * ratio * de.abs().powf(ratio - 1.0) * (2.0 * s + 10.0 * (s / 2.0));
+            -(1.0 / 1.5) * ratio * maths::powf(de.abs(), ratio - 1.0) * (2.0 * s + 10.0 * (s / 2.0));
         assert!((ds - expect).abs() < 1e-12);
     }
 

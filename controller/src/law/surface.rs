@@ -3,12 +3,13 @@
 //! Every law closes a channel as `ë = −v + (disturbance − estimate)`; each law's module
 //! computes `v` and the law's sliding variable for one channel, with these helpers.
 
+use crate::maths;
 use crate::options::Switching;
 
 /// `|x|^a sgn(x)`.
 #[inline]
 pub fn sig(x: f64, a: f64) -> f64 {
-    x.abs().powf(a).copysign(x)
+    maths::powf(x.abs(), a).copysign(x)
 }
 
 /// The switching function: `sat(s/ε)` or `sgn(s/ε)` (with sgn 0 = 0).

@@ -6,7 +6,8 @@
 use amsim_controller::sample::Sample;
 use amsim_controller::{simulate, ControllerKind, Scenario};
 use amsim_ipc::domain::Domain;
-use amsim_ipc::spec::{Mode, Placement, Role, Timing};
+use amsim_ipc::spec::{Mode, Placement, Timing};
+use amsim_ipc::Role;
 use amsim_ipc::RunOptions;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
@@ -56,7 +57,7 @@ pub fn options(mode: Mode, kind: ControllerKind, sc: Scenario, out: &Path) -> Ru
             },
             ..Timing::default_for(mode)
         },
-        // All nodes on one core (the fastest placement here, see the README); realtime runs
+        // All nodes on one core (the fastest placement here, see docs/ipc.md); realtime runs
         // under SCHED_FIFO where permitted so other engineers' builds do not starve them.
         placement: Placement {
             cpu: [Some(amsim_ipc::sched::available_cpus() - 1); 3],
