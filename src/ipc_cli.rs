@@ -34,6 +34,9 @@ pub enum RoleArg {
     Observer,
     /// Controller: the control law.
     Controller,
+    /// The orchestrator's iceoryx2 side (started by `amsim run`; not a node of the loop).
+    #[value(hide = true)]
+    Hub,
 }
 
 /// `amsim run`.
@@ -73,6 +76,10 @@ pub struct RunCmd {
     /// Run the nodes under SCHED_FIFO at this priority (1–99) where permitted.
     #[arg(long, value_parser = clap::value_parser!(i32).range(1..=99))]
     pub fifo: Option<i32>,
+    /// Do not run: turn the plant log that a killed `amsim run` left in DIR/.amsim-run-*/
+    /// into the CSV and run.json it would have written (marked recovered), then remove it.
+    #[arg(long, value_name = "DIR")]
+    pub recover: Option<PathBuf>,
 }
 
 /// `amsim node <role>`.
@@ -141,6 +148,11 @@ pub fn node(cmd: &NodeCmd) -> Result<ExitCode> {
         RoleArg::Plant => Role::Plant,
         RoleArg::Observer => Role::Observer,
         RoleArg::Controller => Role::Controller,
+        RoleArg::Hub => {
+            return Ok(ExitCode::from(
+                amsim_ipc::orchestrator::hub_process::main_exit_code(&cmd.spec),
+            ))
+        }
     };
     Ok(ExitCode::from(amsim_ipc::node::main_exit_code(
         role, &cmd.spec,
@@ -151,6 +163,20 @@ pub fn node(cmd: &NodeCmd) -> Result<ExitCode> {
 /// `amsim simulate`), 1 if a node failed (the partial log is still written), 130 if
 /// interrupted.
 pub fn run(cmd: &RunCmd) -> Result<ExitCode> {
+    if let Some(dir) = &cmd.recover {
+        return recover(dir, true);
+    }
+    if !amsim_ipc::orchestrator::recover::leftovers(&cmd.out).is_empty() {
+        // Never start over the only copy of a killed run's rows: recover them, and let the
+        // user start the new run knowingly.
+        recover(&cmd.out, false)?;
+        eprintln!(
+            "error: not started: {} held the log of a killed run (recovered above); run again \
+             to start a new run",
+            cmd.out.display()
+        );
+        return Ok(ExitCode::FAILURE);
+    }
     let loaded = scenario_source::load(cmd.scenario.as_deref(), &cmd.overrides)?;
     let mode = match cmd.mode {
         ModeArg::Lockstep => Mode::Lockstep,
@@ -197,14 +223,16 @@ pub fn run(cmd: &RunCmd) -> Result<ExitCode> {
         exe: std::env::current_exe().context("locating the amsim executable")?,
         handshake_timeout: Duration::from_secs(20),
     };
-    let outcome = amsim_ipc::run(&opts)?;
     let csv_path = cmd.out.join(format!("{}.csv", cmd.controller.name()));
-    crate::csv::write_file(&csv_path, &outcome.rows)
-        .with_context(|| format!("writing {}", csv_path.display()))?;
     let json_path = cmd.out.join("run.json");
-    let json = serde_json::to_string_pretty(&outcome.report).context("serializing run.json")?;
-    std::fs::write(&json_path, json + "\n")
-        .with_context(|| format!("writing {}", json_path.display()))?;
+    // The outputs are written while the plant's log still exists: if writing fails, the log
+    // stays for `--recover`.
+    let (outcome, saved) = amsim_ipc::orchestrator::run_then(&opts, |outcome| {
+        crate::csv::write_file(&csv_path, &outcome.rows)
+            .with_context(|| format!("writing {}", csv_path.display()))?;
+        write_json(&json_path, &outcome.report)
+    })?;
+    saved?;
 
     let r = &outcome.report;
     if let Some(p) = &r.plant {
@@ -242,6 +270,12 @@ pub fn run(cmd: &RunCmd) -> Result<ExitCode> {
             "shared-memory files of this run remain"
         );
     }
+    if let Some(why) = &r.shared_memory_fault {
+        eprintln!(
+            "warning: the run's shared memory was damaged by another process or a crash \
+             ({why}); the nodes were stopped by signal"
+        );
+    }
     if let Some(f) = &r.failure {
         eprintln!(
             "error: {f}; the {} rows logged until then are in {}",
@@ -263,6 +297,60 @@ pub fn run(cmd: &RunCmd) -> Result<ExitCode> {
             cmd.controller.label()
         );
         return Ok(ExitCode::from(3));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn write_json(path: &std::path::Path, value: &impl serde::Serialize) -> Result<()> {
+    let json = serde_json::to_string_pretty(value).context("serializing run.json")?;
+    std::fs::write(path, json + "\n").with_context(|| format!("writing {}", path.display()))
+}
+
+/// `amsim run --recover DIR` (`explicit`) or the start of `amsim run` in a directory with a
+/// leftover: write the CSV and `run.json` that each killed run in `dir` would have written
+/// (marked recovered), say so on stderr, and remove its scratch directory.
+fn recover(dir: &std::path::Path, explicit: bool) -> Result<ExitCode> {
+    use amsim_ipc::orchestrator::recover::{leftovers, recover};
+    let found = leftovers(dir);
+    if found.is_empty() && explicit {
+        eprintln!("nothing to recover in {}", dir.display());
+    }
+    let mut written = std::collections::BTreeSet::new();
+    for left in &found {
+        let rec = match recover(left) {
+            Ok(r) => r,
+            Err(e) => {
+                // No spec or no log: the run died before it logged anything.
+                eprintln!("removing {} (nothing to recover: {e})", left.dir.display());
+                left.remove()?;
+                continue;
+            }
+        };
+        let name = rec.report.controller.name();
+        if !written.insert(name) {
+            eprintln!(
+                "{} is another killed run of {name}; recover it after moving the first one's \
+                 outputs (amsim run --recover {})",
+                left.dir.display(),
+                dir.display()
+            );
+            continue;
+        }
+        let csv_path = dir.join(format!("{name}.csv"));
+        let json_path = dir.join("run.json");
+        crate::csv::write_file(&csv_path, &rec.rows)
+            .with_context(|| format!("writing {}", csv_path.display()))?;
+        write_json(&json_path, &rec.report)?;
+        left.remove()?;
+        eprintln!(
+            "recovered {} rows of the killed run {} (orchestrator pid {}) into {} and {} \
+             (marked recovered)",
+            rec.rows.len(),
+            left.prefix,
+            left.owner_pid,
+            csv_path.display(),
+            json_path.display()
+        );
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -214,6 +214,119 @@ fn a_sigkilled_node_fails_the_run_with_its_name_and_a_valid_partial_csv() {
     std::fs::remove_dir_all(out).unwrap();
 }
 
+/// SIGKILL `amsim run` (lockstep, 100 s) once it is under way and reap it; returns the
+/// scratch directory it left.
+fn kill_orchestrator_mid_run(out: &Path) -> PathBuf {
+    let mut child = amsim()
+        .args(["run", "--set", "simulation.duration=100", "-o"])
+        .arg(out)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    wait_until_running(out, &mut child);
+    kill("-KILL", child.id());
+    let st = child.wait().unwrap();
+    assert_eq!(
+        std::os::unix::process::ExitStatusExt::signal(&st),
+        Some(9),
+        "{st:?}"
+    );
+    let left: Vec<PathBuf> = std::fs::read_dir(out)
+        .unwrap()
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| {
+            p.file_name()
+                .unwrap()
+                .to_string_lossy()
+                .starts_with(".amsim-run-")
+        })
+        .collect();
+    assert_eq!(left.len(), 1, "{left:?}");
+    assert!(!out.join("cngftsm.csv").exists(), "nothing was written");
+    left[0].clone()
+}
+
+/// The recovered CSV in `out` is a prefix of `full` (the CSV of `amsim simulate`) byte for
+/// byte, ends with a whole row and holds more than a few hundred rows; `run.json` says
+/// recovered. Returns the number of rows.
+fn assert_recovered(out: &Path, scratch: &Path, full: &[u8]) -> u64 {
+    assert!(!scratch.exists(), "{} remains", scratch.display());
+    let got = std::fs::read(out.join("cngftsm.csv")).unwrap();
+    assert!(got.len() < full.len(), "not a partial CSV");
+    assert!(got.ends_with(b"\n"));
+    assert!(
+        full.starts_with(&got),
+        "the recovered CSV is not a prefix of simulate's"
+    );
+    let json = run_json(out);
+    assert_eq!(json["recovered"], true, "{json}");
+    let rows = json["rows"].as_u64().unwrap();
+    assert_eq!(rows, got.iter().filter(|&&b| b == b'\n').count() as u64 - 1);
+    assert!(rows >= 300, "{rows}");
+    rows
+}
+
+#[test]
+fn the_log_of_a_sigkilled_orchestrator_is_recovered_into_the_csv_it_would_have_written() {
+    let dir = temp_dir("recover");
+    let sim = dir.join("sim");
+    let o = output(&[
+        "simulate",
+        "--set",
+        "simulation.duration=100",
+        "-o",
+        sim.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let full = std::fs::read(sim.join("cngftsm.csv")).unwrap();
+    std::fs::remove_dir_all(&sim).unwrap();
+    let out = dir.join("run");
+    std::fs::create_dir_all(&out).unwrap();
+
+    // `amsim run --recover DIR`.
+    let scratch = kill_orchestrator_mid_run(&out);
+    let o = amsim()
+        .arg("run")
+        .arg("--recover")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("recovered") && stderr.contains("cngftsm.csv"),
+        "{stderr}"
+    );
+    let rows = assert_recovered(&out, &scratch, &full);
+    eprintln!("--recover: {rows} rows");
+    std::fs::remove_file(out.join("cngftsm.csv")).unwrap();
+    std::fs::remove_file(out.join("run.json")).unwrap();
+
+    // The next plain `amsim run` in the same directory recovers first and does not start.
+    let scratch = kill_orchestrator_mid_run(&out);
+    let o = amsim().arg("run").arg("-o").arg(&out).output().unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("recovered") && stderr.contains("not started"),
+        "{stderr}"
+    );
+    let rows = assert_recovered(&out, &scratch, &full);
+    eprintln!("next run: {rows} rows");
+
+    // Nothing left: the run after that runs.
+    let o = amsim()
+        .args(["run", "--set", "simulation.duration=0.1", "-o"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(run_json(&out)["recovered"], serde_json::Value::Null);
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
 #[test]
 fn bad_run_options_are_rejected_with_a_clear_message() {
     let dir = temp_dir("bad");

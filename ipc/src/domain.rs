@@ -93,7 +93,7 @@ impl Domain {
 }
 
 /// Pid encoded in an amsim prefix or file name (`amsim<pid>x…`).
-fn owner_of(name: &str) -> Option<u32> {
+pub fn owner_of(name: &str) -> Option<u32> {
     let rest = name.strip_prefix(PREFIX_STEM)?;
     let digits: String = rest.chars().take_while(|c| c.is_ascii_digit()).collect();
     if rest[digits.len()..].starts_with('x') {
@@ -103,10 +103,24 @@ fn owner_of(name: &str) -> Option<u32> {
     }
 }
 
-fn alive(pid: u32) -> bool {
+/// Whether process `pid` exists and has not ended (a zombie, killed but not yet reaped by
+/// its parent, counts as ended).
+pub fn alive(pid: u32) -> bool {
     // SAFETY: kill with signal 0 only checks for existence and permission.
     let r = unsafe { libc::kill(pid as libc::pid_t, 0) };
-    r == 0 || std::io::Error::last_os_error().raw_os_error() != Some(libc::ESRCH)
+    let exists = r == 0 || std::io::Error::last_os_error().raw_os_error() != Some(libc::ESRCH);
+    exists && !zombie(pid)
+}
+
+fn zombie(pid: u32) -> bool {
+    // /proc/<pid>/stat: "pid (comm) S …"; comm may hold spaces and parentheses.
+    std::fs::read_to_string(format!("/proc/{pid}/stat"))
+        .ok()
+        .and_then(|s| {
+            let rest = &s[s.rfind(')')? + 1..];
+            rest.split_whitespace().next().map(|st| st == "Z")
+        })
+        .unwrap_or(false)
 }
 
 /// Remove the shared-memory files and root directories of amsim runs whose owner process no

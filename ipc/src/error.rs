@@ -85,6 +85,16 @@ pub enum IpcError {
         /// Samples completed.
         after: u64,
     },
+    /// The hub process (the orchestrator's iceoryx2 side) crashed, hung or failed: the run's
+    /// shared memory is unusable (e.g. corrupted by another process).
+    #[error("the run's shared memory became unusable: {why}")]
+    HubLost {
+        /// What happened to the hub.
+        why: String,
+    },
+    /// The orchestrator itself panicked (a bug); the scratch directory was kept if it held rows.
+    #[error("internal error in the orchestrator: {0}")]
+    Panicked(String),
     /// A log file is not a valid amsim binary log.
     #[error("{path}: not an amsim plant log ({reason})")]
     Log {

@@ -81,6 +81,11 @@ impl Drop for LogWriter {
     }
 }
 
+/// The length of a log file that holds at least one whole row.
+pub fn min_len_with_rows() -> u64 {
+    (HEADER + ROW) as u64
+}
+
 /// Read a log; a trailing partial row (a writer killed mid-write) is dropped. Returns the rows
 /// and whether such a partial row was found.
 pub fn read_log(path: &Path) -> Result<(Vec<Sample>, bool)> {

@@ -42,11 +42,17 @@ impl Traces {
     }
 }
 
-/// A "node" that never reports ready: it sleeps until killed.
+/// A "node" that never reports ready: it sleeps until killed. (The hub process, started with
+/// the same executable, is the real one.)
 fn sleeper(dir: &Path) -> PathBuf {
     use std::os::unix::fs::PermissionsExt;
     let exe = dir.join("never-ready.sh");
-    std::fs::write(&exe, "#!/bin/sh\nexec sleep 120\n").unwrap();
+    let real = env!("CARGO_BIN_EXE_amsim-ipc-node");
+    std::fs::write(
+        &exe,
+        format!("#!/bin/sh\n[ \"$2\" = hub ] && exec {real} \"$@\"\nexec sleep 120\n"),
+    )
+    .unwrap();
     std::fs::set_permissions(&exe, std::fs::Permissions::from_mode(0o755)).unwrap();
     exe
 }

@@ -95,6 +95,17 @@ impl Children {
         ended
     }
 
+    /// Send SIGTERM (a node's stop request) to every started process still running.
+    pub fn terminate(&mut self) {
+        for m in &mut self.members {
+            if m.exit.is_none() && matches!(m.child.try_wait(), Ok(None)) {
+                // SAFETY: kill has no memory-safety preconditions; the pid is our own child,
+                // not yet reaped (try_wait said it runs), so it cannot have been reused.
+                unsafe { libc::kill(m.child.id() as libc::pid_t, libc::SIGTERM) };
+            }
+        }
+    }
+
     /// Wait up to `grace` for every process, then SIGKILL what is left and reap it.
     pub fn reap(&mut self, grace: Duration) {
         let deadline = Instant::now() + grace;

@@ -29,3 +29,8 @@ pub fn plant_outputs(
         .and_then(|t| serde_json::from_str::<PlantReport>(&t).ok());
     Ok((rows, plant))
 }
+
+/// Whether the plant's log holds at least one whole row (worth keeping for recovery).
+pub fn log_has_rows(spec: &RunSpec) -> bool {
+    std::fs::metadata(&spec.log_path).is_ok_and(|m| m.len() >= crate::log::min_len_with_rows())
+}

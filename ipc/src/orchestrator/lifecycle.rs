@@ -6,18 +6,21 @@
 use super::blame::{self, Stage};
 use super::children::{describe, Children};
 use super::collect;
-use super::hub::Hub;
+use super::hub_link::HubLink;
 use super::options::{RunOptions, POLL, STOP_GRACE};
 use super::report::{NodeFailure, NodeSummary, RunOutcome, RunReport};
 use crate::domain::{self, Domain};
 use crate::error::{IpcError, Result};
 use crate::load;
-use crate::payload::Phase;
+use crate::payload::{Phase, StatusMsg};
 use crate::role::Role;
 use crate::signals;
 use crate::spec::{self, RunSpec};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
+
+/// While supervising, the status boards are read every this many polls.
+const STATUS_EVERY: u64 = 16;
 
 /// A run under way. See the module documentation for its life cycle.
 pub struct Run {
@@ -27,7 +30,13 @@ pub struct Run {
     domain: Domain,
     scratch: PathBuf,
     spec: RunSpec,
-    hub: Option<Hub>,
+    hub: Option<HubLink>,
+    /// The statuses the hub reported last.
+    last_statuses: [StatusMsg; 3],
+    /// Why the hub was lost (the run's shared memory became unusable), if it was.
+    hub_lost: Option<String>,
+    /// Keep the scratch directory when the run is dropped (outputs not saved).
+    keep_scratch: bool,
     children: Children,
     load0: load::Snapshot,
     handshake_ms: f64,
@@ -47,7 +56,8 @@ impl Run {
         let stale_files_removed = domain::remove_stale_domains();
         let domain = Domain::unique();
         let scratch = opts.out_dir.join(format!(
-            ".amsim-run-{}",
+            "{}{}",
+            super::recover::SCRATCH_STEM,
             domain.prefix.trim_end_matches('_')
         ));
         std::fs::create_dir_all(&scratch)
@@ -71,6 +81,9 @@ impl Run {
             scratch,
             spec,
             hub: None,
+            last_statuses: [StatusMsg::default(); 3],
+            hub_lost: None,
+            keep_scratch: false,
             children: Children::default(),
             load0: load::Snapshot::take(),
             handshake_ms: 0.0,
@@ -83,7 +96,11 @@ impl Run {
         run.spec.scenario_toml = spec::scenario_toml(&opts.scenario)?;
         let spec_path = run.scratch.join("spec.json");
         run.spec.write(&spec_path)?;
-        run.hub = Some(Hub::open(&run.domain)?);
+        run.hub = Some(HubLink::start(
+            &opts.exe,
+            &spec_path,
+            opts.handshake_timeout,
+        )?);
         run.load0 = load::Snapshot::take();
         for role in Role::ALL {
             if let Err(e) = run.children.spawn(&opts.exe, role, &spec_path) {
@@ -124,9 +141,14 @@ impl Run {
                 self.interrupted = true;
                 break;
             }
+            let statuses = self.statuses();
+            if let Some(why) = self.hub_lost.clone() {
+                self.stop();
+                return Err(IpcError::HubLost { why });
+            }
             let not_ready = Role::ALL
                 .into_iter()
-                .find(|&r| Phase::from_u32(self.hub().status(r).phase) != Phase::Ready);
+                .find(|&r| Phase::from_u32(statuses[r.index()].phase) != Phase::Ready);
             let Some(role) = not_ready else {
                 self.ready = true;
                 break;
@@ -150,11 +172,18 @@ impl Run {
         if !self.ready || self.failure.is_some() || self.interrupted || self.stopped {
             return;
         }
-        self.hub().set_phase(Phase::Running);
-        loop {
+        if !self.set_phase(Phase::Running) {
+            tracing::warn!("the hub was lost before go: {:?}", self.hub_lost);
+            return;
+        }
+        for n in 0u64.. {
             self.poll_exits(Stage::Running);
             if self.failure.is_some() || self.children.exit(Role::Plant).is_some() {
                 break;
+            }
+            if n % STATUS_EVERY == 0 {
+                // Keep the progress known, should the hub be lost later.
+                self.statuses();
             }
             if signals::stop_requested() {
                 self.interrupted = true;
@@ -171,9 +200,7 @@ impl Run {
             return;
         }
         self.stopped = true;
-        if let Some(hub) = &self.hub {
-            hub.set_phase(Phase::Stopping);
-        }
+        self.tell_stop();
         let deadline = Instant::now() + STOP_GRACE;
         while self.children.any_running() && Instant::now() < deadline {
             self.poll_exits(Stage::Stopping);
@@ -193,17 +220,32 @@ impl Run {
         }
     }
 
-    /// Stop (if not yet), collect the plant's log and report, remove every file of the run,
-    /// and say how it went. A node failure is reported in `report.failure`, not as an error.
-    pub fn finish(mut self) -> Result<RunOutcome> {
+    /// Stop (if not yet), let the hub clean up and exit, collect the plant's log and report,
+    /// remove the run's shared-memory files, and say how it went. A node failure is reported
+    /// in `report.failure`, not as an error. The scratch directory goes when the `Run` is
+    /// dropped; [`Run::finish_then`] saves the outputs first.
+    pub fn finish(self) -> Result<RunOutcome> {
+        self.finish_then(|_| Ok::<(), std::convert::Infallible>(()))
+            .map(|(outcome, _)| outcome)
+    }
+
+    /// [`Run::finish`], then `save` the outcome (the CLI writes the CSV and `run.json`) while
+    /// the plant's log still exists; the scratch directory is removed only after `save`
+    /// succeeded. If `save` fails or panics, the scratch directory stays, for
+    /// `amsim run --recover`.
+    pub fn finish_then<E>(
+        mut self,
+        save: impl FnOnce(&RunOutcome) -> std::result::Result<(), E>,
+    ) -> Result<(RunOutcome, std::result::Result<(), E>)> {
         self.stop();
         let load = self.load0.load_since();
+        let statuses = self.statuses();
         let nodes: Vec<NodeSummary> = self
             .children
             .roles()
             .into_iter()
             .map(|role| {
-                let s = self.hub().status(role);
+                let s = statuses[role.index()];
                 NodeSummary {
                     node: role,
                     pid: self.children.pid(role),
@@ -217,16 +259,16 @@ impl Run {
                 }
             })
             .collect();
-        // Resources of killed nodes: let iceoryx2 reclaim them, then drop our side.
-        self.close_hub();
+        // iceoryx2's dead-node cleanup runs in the hub process: corrupted shared memory can
+        // crash it there, never here.
+        let hub = self.close_hub();
 
         let ended_early = self.failure.is_some() || self.interrupted;
         let (rows, plant) = collect::plant_outputs(&self.spec, ended_early)?;
         if let (false, Some(p)) = (ended_early, &plant) {
             self.failure = blame::plant_ended_early(p, self.children.pid(Role::Plant));
         }
-        // Whatever happened above, nothing of this run stays in /dev/shm or the root.
-        self.clean_files();
+        self.domain.remove_resources();
         let report = RunReport {
             controller: self.opts.controller,
             mode: self.opts.mode,
@@ -240,55 +282,112 @@ impl Run {
             failure: self.failure.take(),
             interrupted: self.interrupted,
             nodes,
+            hub,
+            shared_memory_fault: self.hub_lost.clone(),
             load,
             stale_files_removed: self.stale_files_removed,
             files_left: self.domain.shm_files().len() + self.domain.root_files().len(),
         };
-        Ok(RunOutcome { rows, report })
+        let outcome = RunOutcome { rows, report };
+        // Until `save` returns, a panic or an error keeps the scratch directory (Drop).
+        self.keep_scratch = true;
+        let saved = save(&outcome);
+        self.keep_scratch = saved.is_err();
+        if self.keep_scratch {
+            tracing::warn!(
+                "the outputs were not saved; the plant log stays in {} (amsim run --recover)",
+                self.scratch.display()
+            );
+        }
+        Ok((outcome, saved))
     }
 
-    fn hub(&self) -> &Hub {
-        self.hub
-            .as_ref()
-            .expect("the hub is open until the run is finished")
+    /// The status boards: from the hub, or the last ones it reported if it is lost.
+    fn statuses(&mut self) -> [StatusMsg; 3] {
+        let Some(hub) = self.hub.as_mut() else {
+            return self.last_statuses;
+        };
+        self.last_statuses = hub.statuses();
+        if let Some(why) = hub.lost() {
+            self.hub_lost.get_or_insert_with(|| why.to_string());
+        }
+        self.last_statuses
     }
 
-    fn at_sample(&self, role: Role) -> u64 {
-        self.hub
-            .as_ref()
-            .map_or(0, |h| blame::at_sample(role, &h.status(role)))
+    /// Set the phase of every node through the hub; false if the hub is lost.
+    fn set_phase(&mut self, phase: Phase) -> bool {
+        let ok = self.hub.as_mut().is_some_and(|h| h.set_phase(phase));
+        if let Some(why) = self.hub.as_ref().and_then(|h| h.lost()) {
+            self.hub_lost.get_or_insert_with(|| why.to_string());
+        }
+        ok
+    }
+
+    fn at_sample(&mut self, role: Role) -> u64 {
+        let s = self.statuses();
+        blame::at_sample(role, &s[role.index()])
     }
 
     /// Collect exits; on the first unexpected one, decide who is to blame and begin the stop.
     fn poll_exits(&mut self, stage: Stage) {
-        let Some(hub) = &self.hub else {
-            return;
-        };
         let watchdog_ms = self.opts.timing.watchdog_ns / 1_000_000;
         for (role, status) in self.children.poll() {
             if self.failure.is_some() {
                 continue;
             }
-            let statuses = hub.statuses();
+            let statuses = self.statuses();
             let pid = |r| self.children.pid(r);
             if let Some(f) = blame::judge(role, &status, stage, &statuses, pid, watchdog_ms) {
                 tracing::debug!("{f}");
                 self.failure = Some(f);
-                hub.set_phase(Phase::Stopping);
+                self.tell_stop();
+            }
+        }
+        if let Some(hub) = self.hub.as_mut() {
+            if !hub.check() {
+                let why = hub.lost().unwrap_or_default().to_string();
+                self.hub_lost.get_or_insert(why);
             }
         }
     }
 
-    fn close_hub(&mut self) {
-        if let Some(hub) = self.hub.take() {
-            hub.cleanup_dead_nodes();
+    /// Tell every node to stop: through the control board, or by SIGTERM (which a node takes
+    /// as the same request) if the hub is lost.
+    fn tell_stop(&mut self) {
+        if !self.set_phase(Phase::Stopping) {
+            self.children.terminate();
+        }
+    }
+
+    /// End the hub process (after its dead-node cleanup); how it ended, for the report.
+    fn close_hub(&mut self) -> String {
+        match self.hub.take() {
+            Some(hub) => {
+                let how = hub.close();
+                if how.starts_with("lost") || how.starts_with("killed") {
+                    self.hub_lost.get_or_insert_with(|| how.clone());
+                }
+                how
+            }
+            None => "not started".into(),
         }
     }
 
     fn clean_files(&mut self) {
         if !self.cleaned {
             self.cleaned = true;
-            let _ = std::fs::remove_dir_all(&self.scratch);
+            let keep = self.keep_scratch
+                || (std::thread::panicking() && collect::log_has_rows(&self.spec));
+            if keep {
+                eprintln!(
+                    "the plant log of the unfinished run is kept in {}; \
+                     `amsim run --recover {}` turns it into the CSV",
+                    self.scratch.display(),
+                    self.opts.out_dir.display()
+                );
+            } else {
+                let _ = std::fs::remove_dir_all(&self.scratch);
+            }
             self.domain.remove_resources();
         }
     }
@@ -299,7 +398,7 @@ impl Drop for Run {
     /// the scratch directory and the domain's files.
     fn drop(&mut self) {
         self.children.reap(Duration::ZERO);
-        self.close_hub();
+        drop(self.hub.take());
         self.clean_files();
     }
 }

@@ -8,17 +8,24 @@
 //! left. [`Run`]'s `Drop` cleans up on every path, errors and panics included.
 //!
 //! - [`options`]: what to run; [`report`]: what a run reports.
-//! - [`lifecycle`]: the [`Run`] life cycle; [`hub`]: its iceoryx2 services; [`children`]: its node
-//!   processes; [`blame`]: who is to blame for an exit; [`collect`]: the plant's log and report.
+//! - [`lifecycle`]: the [`Run`] life cycle; [`hub`]: its iceoryx2 services, served by the hub
+//!   process ([`hub_process`], so that corrupted shared memory cannot crash the orchestrator)
+//!   and reached through [`hub_link`]; [`children`]: its node processes; [`blame`]: who is to
+//!   blame for an exit; [`collect`]: the plant's log and report; [`recover`]: the rows of a
+//!   run whose orchestrator died.
 
 pub mod blame;
 pub mod children;
 pub mod collect;
 pub mod hub;
+pub mod hub_link;
+pub mod hub_process;
 pub mod lifecycle;
 pub mod options;
+pub mod recover;
 pub mod report;
 
+use crate::error::IpcError;
 pub use lifecycle::Run;
 pub use options::{RunOptions, POLL, STOP_GRACE};
 pub use report::{NodeFailure, NodeSummary, RunOutcome, RunReport};
@@ -27,8 +34,29 @@ pub use report::{NodeFailure, NodeSummary, RunOutcome, RunReport};
 /// [`Run::handshake`], [`Run::supervise`], [`Run::finish`]. Returns the rows logged and the
 /// report; a node failure is reported in `report.failure`, not as an error.
 pub fn run(opts: &RunOptions) -> crate::error::Result<RunOutcome> {
-    let mut run = Run::start(opts)?;
-    run.handshake()?;
-    run.supervise();
-    run.finish()
+    run_then(opts, |_| Ok::<(), std::convert::Infallible>(())).map(|(outcome, _)| outcome)
+}
+
+/// [`run`], then `save` the outcome while the plant's log still exists ([`Run::finish_then`]):
+/// the scratch directory is removed only once `save` succeeded. A panic anywhere in the
+/// orchestrator is caught and returned as [`IpcError::Panicked`]; the nodes are stopped and the
+/// plant's log is kept for `amsim run --recover` if it holds rows.
+pub fn run_then<E>(
+    opts: &RunOptions,
+    save: impl FnOnce(&RunOutcome) -> std::result::Result<(), E>,
+) -> crate::error::Result<(RunOutcome, std::result::Result<(), E>)> {
+    let go = std::panic::AssertUnwindSafe(|| {
+        let mut run = Run::start(opts)?;
+        run.handshake()?;
+        run.supervise();
+        run.finish_then(save)
+    });
+    std::panic::catch_unwind(go).unwrap_or_else(|p| {
+        let msg = p
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| p.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "a panic".into());
+        Err(IpcError::Panicked(msg))
+    })
 }

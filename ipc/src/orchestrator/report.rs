@@ -76,6 +76,11 @@ pub struct RunReport {
     pub interrupted: bool,
     /// The nodes.
     pub nodes: Vec<NodeSummary>,
+    /// How the hub process (the orchestrator's iceoryx2 side) ended.
+    pub hub: String,
+    /// Set if the hub was lost during the run (crashed or hung: the run's shared memory was
+    /// damaged); the nodes were then stopped by SIGTERM.
+    pub shared_memory_fault: Option<String>,
     /// Machine load during the run.
     pub load: Load,
     /// Stale files of dead earlier runs removed at start.

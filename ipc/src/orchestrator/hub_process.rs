@@ -1,0 +1,133 @@
+//! The hub process (`node hub --spec FILE`): the orchestrator's side of the run's iceoryx2
+//! services, in a process of its own.
+//!
+//! The orchestrator never maps the run's shared memory itself. A neighbour that writes into
+//! `/dev/shm` can corrupt the run's segments, and iceoryx2 then dereferences garbage (seen:
+//! SIGSEGV in a notifier and in the dead-node cleanup, a panic on an out-of-range slice). In
+//! the hub process that kills the hub, not the orchestrator, which still has the plant's log
+//! and writes the CSV and `run.json` (docs/ipc-protocol.md, "The hub").
+//!
+//! Protocol on stdin / stdout, one line per request and one per answer:
+//!
+//! | request     | answer                                                         |
+//! |-------------|----------------------------------------------------------------|
+//! | (start)     | `ready` once every service exists, or `error <message>`        |
+//! | `phase <n>` | `ok` (control blackboard set to phase n, every node rung)      |
+//! | `status`    | `status` and 5 numbers per role: phase done pid cpu fifo       |
+//! | `cleanup`   | `ok` (iceoryx2's dead-node cleanup ran)                        |
+//! | end of input| the hub drops its ports and exits 0                            |
+
+use super::hub::Hub;
+use crate::error::{IpcError, Result};
+use crate::payload::{Phase, StatusMsg};
+use crate::role::Role;
+use crate::spec::RunSpec;
+use std::io::{BufRead, Write};
+use std::path::Path;
+
+/// The argument after `node` that selects the hub process.
+pub const HUB_ARG: &str = "hub";
+
+/// Serve the hub of the run at `spec_path` on stdin / stdout until stdin closes.
+pub fn serve(spec_path: &Path) -> Result<()> {
+    let mut out = std::io::stdout().lock();
+    let hub = RunSpec::read(spec_path).and_then(|spec| Hub::open(&spec.domain));
+    let hub = match hub {
+        Ok(h) => h,
+        Err(e) => {
+            let _ = writeln!(out, "error {}", e.to_string().replace('\n', " "));
+            return Err(e);
+        }
+    };
+    let io = |e| IpcError::io("hub: answering the orchestrator", e);
+    writeln!(out, "ready").map_err(io)?;
+    out.flush().map_err(io)?;
+    for line in std::io::stdin().lock().lines() {
+        let line = line.map_err(|e| IpcError::io("hub: reading a request", e))?;
+        let answer = match line.split_whitespace().collect::<Vec<_>>().as_slice() {
+            ["phase", n] => match n.parse::<u32>() {
+                Ok(n) => {
+                    hub.set_phase(Phase::from_u32(n));
+                    "ok".to_string()
+                }
+                Err(_) => format!("error bad phase `{n}`"),
+            },
+            ["status"] => format_statuses(&hub.statuses()),
+            ["cleanup"] => {
+                hub.cleanup_dead_nodes();
+                "ok".to_string()
+            }
+            _ => format!("error unknown request `{line}`"),
+        };
+        writeln!(out, "{answer}").map_err(io)?;
+        out.flush().map_err(io)?;
+    }
+    drop(hub);
+    Ok(())
+}
+
+/// Run the hub as a process's main function: its exit status (0 when the orchestrator closed
+/// the pipe, 1 on a failure, printed to stderr).
+pub fn main_exit_code(spec_path: &Path) -> u8 {
+    match serve(spec_path) {
+        Ok(()) => 0,
+        Err(e) => {
+            eprintln!("error: hub: {e}");
+            1
+        }
+    }
+}
+
+/// The `status` answer for the boards of [`Role::ALL`].
+pub fn format_statuses(s: &[StatusMsg; 3]) -> String {
+    let mut line = String::from("status");
+    for m in s {
+        line.push_str(&format!(
+            " {} {} {} {} {}",
+            m.phase, m.done, m.pid, m.cpu, m.fifo
+        ));
+    }
+    line
+}
+
+/// Parse a `status` answer.
+pub fn parse_statuses(line: &str) -> Option<[StatusMsg; 3]> {
+    let words: Vec<&str> = line.split_whitespace().collect();
+    let (&first, nums) = words.split_first()?;
+    if first != "status" || nums.len() != 5 * Role::ALL.len() {
+        return None;
+    }
+    let mut out = [StatusMsg::default(); 3];
+    for (m, n) in out.iter_mut().zip(nums.chunks_exact(5)) {
+        *m = StatusMsg {
+            phase: n[0].parse().ok()?,
+            done: n[1].parse().ok()?,
+            pid: n[2].parse().ok()?,
+            cpu: n[3].parse().ok()?,
+            fifo: n[4].parse().ok()?,
+            ..StatusMsg::default()
+        };
+    }
+    Some(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn status_lines_round_trip_and_bad_ones_are_refused() {
+        let s: [StatusMsg; 3] = std::array::from_fn(|i| StatusMsg {
+            phase: i as u32 + 1,
+            done: 1000 + i as u64,
+            pid: 42 + i as u64,
+            cpu: i as i32 - 1,
+            fifo: 10 * i as i32,
+            ..StatusMsg::default()
+        });
+        assert_eq!(parse_statuses(&format_statuses(&s)), Some(s));
+        assert_eq!(parse_statuses("status 1 2 3"), None);
+        assert_eq!(parse_statuses("ok"), None);
+        assert_eq!(parse_statuses("status 1 2 3 4 x 1 2 3 4 5 1 2 3 4 5"), None);
+    }
+}
