@@ -12,7 +12,7 @@
 //! calling crate's codegen units and cost up to 6 % per sample. Inlining never changes a result.
 
 use crate::law::{ControlLaw, ControllerKind, LawState};
-use crate::maths;
+use amsim_plant::maths;
 use crate::observer::{Observer, ObserverState};
 use crate::reference::ReferenceConfig;
 use crate::sample::Sample;

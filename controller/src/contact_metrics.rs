@@ -2,7 +2,7 @@
 //! force F_meas, the true force F_contact and the paper's estimate F = m g tan θ hold F_d in
 //! the regulation window, and how far the estimate is from the true force.
 
-use crate::maths;
+use amsim_plant::maths;
 use crate::sample::Sample;
 use serde::Serialize;
 

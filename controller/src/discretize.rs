@@ -1,6 +1,6 @@
 //! Exact zero-order-hold discretisation of small linear systems (matrix exponential).
 
-use crate::maths;
+use amsim_plant::maths;
 /// A square matrix of size `N`, row-major.
 pub type Mat<const N: usize> = [[f64; N]; N];
 

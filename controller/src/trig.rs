@@ -5,7 +5,7 @@
 //! to both. `sin_cos` gives bit for bit the values of separate `sin` and `cos` calls, so sharing
 //! never changes a result: each piece called on its own computes exactly the same numbers.
 
-use crate::maths;
+use amsim_plant::maths;
 /// `sin` and `cos` of the Euler angles `[φ, θ, ψ]`.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct AttitudeTrig {

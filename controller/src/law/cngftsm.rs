@@ -5,7 +5,7 @@
 use super::param::{Bound, GainParam, Gains};
 use super::surface::switch;
 use super::{Compensation, Law};
-use crate::maths;
+use amsim_plant::maths;
 use crate::options::{Options, SurfaceDerivative, Switching};
 use crate::scenario::Scenario;
 use amsim_plant::validate;

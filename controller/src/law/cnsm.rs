@@ -116,7 +116,7 @@ impl Law for Cnsm {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::maths;
+    use amsim_plant::maths;
 
     #[test]
     fn cnsm_sliding_variable_obeys_its_reaching_law() {

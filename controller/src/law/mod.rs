@@ -9,7 +9,7 @@
 //! Integrators are advanced after the command is computed, `I_{k+1} = I_k + h e_k`; the x
 //! channel's integrator is frozen in force mode.
 
-use crate::maths;
+use amsim_plant::maths;
 pub mod inversion;
 pub mod param;
 pub mod registry;

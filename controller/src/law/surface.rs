@@ -3,7 +3,7 @@
 //! Every law closes a channel as `ë = −v + (disturbance − estimate)`; each law's module
 //! computes `v` and the law's sliding variable for one channel, with these helpers.
 
-use crate::maths;
+use amsim_plant::maths;
 use crate::options::Switching;
 
 /// `|x|^a sgn(x)`.

@@ -1,7 +1,7 @@
 //! Instantiation, logging set-up and the life-cycle transitions (`fmi2Instantiate` …
 //! `fmi2Reset`).
 
-use super::{guard, opt_str, slice_in};
+use super::entry::{guard, opt_str, slice_in};
 use crate::instance::{Failure, Instance};
 use crate::lifecycle::{self as lc, Lifecycle};
 use crate::logger::Logger;

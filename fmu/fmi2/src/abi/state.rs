@@ -1,7 +1,7 @@
 //! `fmi2GetFMUstate` … `fmi2DeSerializeFMUstate`: in-memory states tagged with the GUID hash,
 //! serialized through the versioned envelope of [`crate::snapshot`].
 
-use super::{guard, slice_in, slice_out};
+use super::entry::{guard, slice_in, slice_out};
 use crate::instance::{Failure, Instance};
 use crate::lifecycle as lc;
 use crate::model::Model;

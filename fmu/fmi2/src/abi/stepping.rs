@@ -1,6 +1,6 @@
 //! `fmi2DoStep`, the status queries, and the shared body of the unsupported functions.
 
-use super::guard;
+use super::entry::guard;
 use crate::instance::Failure;
 use crate::lifecycle::{self as lc, Mask};
 use crate::model::Model;

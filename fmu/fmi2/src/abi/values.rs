@@ -1,7 +1,7 @@
 //! `fmi2Get*` / `fmi2Set*`: value references checked against the variable table (existence,
 //! type, causality, life-cycle state, finiteness) before anything is stored.
 
-use super::{guard, opt_str, slice_in, slice_out};
+use super::entry::{guard, opt_str, slice_in, slice_out};
 use crate::error::ModelError;
 use crate::instance::{Failure, Instance};
 use crate::lifecycle as lc;
