@@ -15,7 +15,13 @@ use std::path::{Path, PathBuf};
 /// (docs/architecture.md, "Module dependencies"): `controller/src` (the scenario holds every
 /// law's gain section and each law reads its section from the scenario) and `fmu/models/src`
 /// (each adapter and its variable table call each other).
-const CRATES: &[&str] = &["ipc/src", "ipcbench/src", "src", "plant/src", "fmu/fmi2/src"];
+const CRATES: &[&str] = &[
+    "ipc/src",
+    "ipcbench/src",
+    "src",
+    "plant/src",
+    "fmu/fmi2/src",
+];
 
 type Module = Vec<String>;
 

@@ -12,7 +12,6 @@
 //! calling crate's codegen units and cost up to 6 % per sample. Inlining never changes a result.
 
 use crate::law::{ControlLaw, ControllerKind, LawState};
-use amsim_plant::maths;
 use crate::observer::{Observer, ObserverState};
 use crate::reference::ReferenceConfig;
 use crate::sample::Sample;
@@ -20,6 +19,7 @@ use crate::scenario::Scenario;
 use crate::signals::{Command, Estimates, LawDiagnostics, Measurement, ReferenceSample};
 use crate::trig::AttitudeTrig;
 use amsim_plant::dynamics::thrust_x;
+use amsim_plant::maths;
 use amsim_plant::{Plant, SensorNoise, State};
 
 /// A run whose state became non-finite.

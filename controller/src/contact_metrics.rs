@@ -2,8 +2,8 @@
 //! force F_meas, the true force F_contact and the paper's estimate F = m g tan θ hold F_d in
 //! the regulation window, and how far the estimate is from the true force.
 
-use amsim_plant::maths;
 use crate::sample::Sample;
+use amsim_plant::maths;
 use serde::Serialize;
 
 /// Contact metrics over the window `[start, end)` of `[metrics] contact_window`.

@@ -1,8 +1,8 @@
 //! Per-run metrics (MODEL.md §8): settle times, position accuracy ρ, force accuracy,
 //! Figure 10's three indices on y, and observer accuracy and delay.
 
-use amsim_plant::maths;
 use crate::sample::Sample;
+use amsim_plant::maths;
 use amsim_plant::validate;
 use serde::{Deserialize, Serialize};
 

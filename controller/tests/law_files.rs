@@ -21,8 +21,7 @@ const PRODUCT_DIRS: &[&str] = &[
     "src",
     "fmu/fmi2/src",
     "fmu/models/src",
-    "fmu/controller/src",
-    "fmu/plant/src",
+    "fmu/export",
     "ipc/src",
     "ipcbench/src",
     "xtask/src",
@@ -30,6 +29,10 @@ const PRODUCT_DIRS: &[&str] = &[
 
 /// The one file every law is registered in.
 const REGISTRY: &str = "controller/src/law/registry.rs";
+
+/// Frozen records that name laws on purpose: the parameter order of the controller FMU's v1
+/// state blob, which must never change (old blobs are upgraded from it).
+const FROZEN: &[&str] = &["fmu/models/src/controller/legacy.rs"];
 
 fn workspace_root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -199,7 +202,12 @@ fn product_sources() -> Vec<(String, BTreeSet<String>)> {
                 .to_string_lossy()
                 .replace('\\', "/");
             let text = std::fs::read_to_string(&f).unwrap();
-            (rel, words(&strip_comments(&text)))
+            // A file's unit tests may name laws in their test data: only its product code counts.
+            let code = match text.find("#[cfg(test)]\nmod tests") {
+                Some(i) => &text[..i],
+                None => &text,
+            };
+            (rel, words(&strip_comments(code)))
         })
         .collect()
 }
@@ -226,7 +234,7 @@ fn each_law_is_named_only_in_the_files_it_owns() {
         );
         let stray: Vec<&String> = files
             .iter()
-            .filter(|f| *f != REGISTRY && !law_modules.contains(f))
+            .filter(|f| *f != REGISTRY && !law_modules.contains(f) && !FROZEN.contains(&f.as_str()))
             .collect();
         assert!(
             stray.is_empty(),

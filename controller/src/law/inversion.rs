@@ -1,7 +1,7 @@
 //! Desired roll and pitch from the virtual inputs (eqs. 5, 20, 21, 23; MODEL.md §5).
 
-use amsim_plant::maths;
 use crate::options::AngleInversion;
+use amsim_plant::maths;
 
 /// Desired `(φ_d, θ_d)`, ψ_d = 0, φ_d first using the current thrust `u1`.
 ///

@@ -3,8 +3,8 @@
 //! Every law closes a channel as `ë = −v + (disturbance − estimate)`; each law's module
 //! computes `v` and the law's sliding variable for one channel, with these helpers.
 
-use amsim_plant::maths;
 use crate::options::Switching;
+use amsim_plant::maths;
 
 /// `|x|^a sgn(x)`.
 #[inline]

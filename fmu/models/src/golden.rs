@@ -68,7 +68,7 @@ pub fn files() -> Result<Vec<File>, amsim_fmi2::host::HostError> {
         ctl.do_step(t, h)?;
         k += 1;
     }
-    let row = simulate(&Scenario::paper(), ControllerKind::Cngftsm).rows[SAMPLE as usize];
+    let row = simulate(&Scenario::paper(), ControllerKind::PAPER).rows[SAMPLE as usize];
     let values: Vec<String> = row.values().iter().map(|v| format!("{v:?}")).collect();
     let csv = format!("{}\n{}\n", COLUMNS.join(","), values.join(","));
     Ok(vec![
