@@ -28,10 +28,17 @@ pub struct HubLink {
     lost: Option<String>,
 }
 
+/// The least time the hub process is given to start and create the services, whatever the
+/// run's handshake timeout: it is amsim's own process, and on a loaded machine its start alone
+/// can take longer than a short node handshake timeout (regression: a 300 ms handshake timeout
+/// failed as "the hub process did not start" under load).
+pub const HUB_START_TIMEOUT: Duration = Duration::from_secs(30);
+
 impl HubLink {
     /// Start `<exe> node hub --spec <spec_path>` and wait until it has created every service
-    /// (bounded by `timeout`).
+    /// (bounded by `timeout`, at least [`HUB_START_TIMEOUT`]).
     pub fn start(exe: &Path, spec_path: &Path, timeout: Duration) -> Result<Self> {
+        let timeout = timeout.max(HUB_START_TIMEOUT);
         let mut cmd = std::process::Command::new(exe);
         cmd.arg("node")
             .arg(HUB_ARG)
