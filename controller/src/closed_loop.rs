@@ -289,6 +289,81 @@ impl PlantStack {
         }
     }
 
+    /// The measurement between samples, at t = t_k + `offset` (0 ≤ offset < h; an FMU master's
+    /// communication point off the grid): the state now with the sensor noise of sample `k`,
+    /// and the force sensor's reading held since its last sample. `offset == 0` is
+    /// [`Self::measure`].
+    pub fn measure_between(&self, k: u64, offset: f64) -> Measurement {
+        if offset == 0.0 {
+            return self.measure(k);
+        }
+        let state = if self.sensors.is_off() {
+            *self.plant.state()
+        } else {
+            self.sensors.measure(self.plant.state(), k)
+        };
+        Measurement {
+            t: self.time(k) + offset,
+            state,
+            force: self.plant.surface().map_or(0.0, |_| self.sensor_hold),
+        }
+    }
+
+    /// The true disturbances at t = t_k + `offset` (0 ≤ offset < h), with the force sensor's
+    /// held reading. `offset == 0` is [`Self::truth`].
+    pub fn truth_between(&mut self, k: u64, offset: f64) -> Truth {
+        if offset == 0.0 {
+            return self.truth(k);
+        }
+        let t = self.time(k) + offset;
+        let d = self.plant.disturbance_at(t);
+        let contact = self
+            .plant
+            .surface()
+            .map_or(0.0, |s| s.normal_force(&self.plant.state().0));
+        let measured = self.plant.surface().map_or(0.0, |_| self.sensor_hold);
+        Truth {
+            state: *self.plant.state(),
+            d_m: [d[0], d[1], d[2]],
+            l: self.plant.lumped_attitude(t),
+            contact,
+            measured,
+        }
+    }
+
+    /// Integrate a part of sample period `k`: from t_k + `offset` over `dt` (with
+    /// offset + dt ≤ h) with `cmd` held, as [`Plant::advance`] does a period (its
+    /// `simulation.substeps` RK4 substeps, dividing `dt` equally). A part that starts the
+    /// period (`offset == 0`) takes the force sensor's reading of sample `k`, as
+    /// [`Self::advance`] does; `offset == 0, dt == h` is exactly [`Self::advance`]. For an FMU
+    /// master whose communication points are not on the grid.
+    pub fn advance_part(
+        &mut self,
+        k: u64,
+        offset: f64,
+        dt: f64,
+        cmd: &Command,
+    ) -> Result<(), Divergence> {
+        if offset == 0.0 && dt == self.h {
+            return self.advance(k, cmd);
+        }
+        self.check_command(k, cmd)?;
+        if offset == 0.0 {
+            if let Some((_, measured)) = self.contact_reading(k) {
+                self.sensor_hold = measured;
+            }
+        }
+        self.plant.advance(self.time(k) + offset, dt, &cmd.u);
+        match self.plant.state().first_non_finite() {
+            Some(channel) => Err(Divergence {
+                t: self.time(k) + offset + dt,
+                k,
+                channel,
+            }),
+            None => Ok(()),
+        }
+    }
+
     /// Fails if the command computed at sample `k` is not finite (naming the first bad input).
     #[inline(always)]
     pub fn check_command(&self, k: u64, cmd: &Command) -> Result<(), Divergence> {

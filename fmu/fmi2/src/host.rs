@@ -107,6 +107,14 @@ impl<M: Model> Slave<M> {
         self.check("fmi2SetReal", s).map(|_| ())
     }
 
+    /// `fmi2SetInteger`.
+    pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), HostError> {
+        assert_eq!(vrs.len(), values.len(), "one value per value reference");
+        // SAFETY: `self.c` is live; both arrays hold `vrs.len()` elements.
+        let s = unsafe { abi::set_integer::<M>(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) };
+        self.check("fmi2SetInteger", s).map(|_| ())
+    }
+
     /// `fmi2GetReal`.
     pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), HostError> {
         assert_eq!(vrs.len(), values.len(), "one slot per value reference");

@@ -34,6 +34,10 @@ pub trait Model: VariableTable + Send {
     /// time).
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), ModelError>;
 
+    /// `canHandleVariableCommunicationStepSize`: whether [`Model::do_step`] accepts any
+    /// positive step (false, the default: the model documents which steps it takes).
+    const CAN_HANDLE_VARIABLE_STEP: bool = false;
+
     /// The time the model has reached, s.
     fn time(&self) -> f64;
 

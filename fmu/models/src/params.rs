@@ -97,6 +97,47 @@ pub fn real_param<M: HasParams>(m: &M, name: &str) -> f64 {
     }
 }
 
+/// Value of the Integer parameter called `name`.
+pub fn int_param<M: HasParams>(m: &M, name: &str) -> Option<i32> {
+    match find(m, name) {
+        Some(Value::Integer(i)) => Some(*i),
+        _ => None,
+    }
+}
+
+/// The name of the bound on the samples one `fmi2DoStep` may run (both FMUs).
+pub const MAX_SAMPLES: &str = "fmu.max_samples_per_step";
+
+/// The default of [`MAX_SAMPLES`]: 10⁶ samples (1000 s at the paper's 1 ms; a few seconds of
+/// computing) per call.
+pub const MAX_SAMPLES_DEFAULT: i32 = 1_000_000;
+
+/// Fails, naming the bound, if a step of `step` s would run `count` samples, more than
+/// [`MAX_SAMPLES`] allows (a huge step returns `fmi2Error` instead of blocking the master).
+pub fn check_max_samples<M: HasParams>(m: &M, count: u64, step: f64) -> Result<(), ModelError> {
+    let max = int_param(m, MAX_SAMPLES).unwrap_or(MAX_SAMPLES_DEFAULT);
+    if count > u64::try_from(max).unwrap_or(0) {
+        return Err(ModelError::StepSize {
+            got: step,
+            rule: format!(
+                "would run {count} samples in one call, more than {MAX_SAMPLES} = {max}: take smaller steps or raise the parameter"
+            ),
+        });
+    }
+    Ok(())
+}
+
+/// Fails, naming it, if [`MAX_SAMPLES`] is not at least 1 (checked when the model is built).
+pub fn validate_max_samples<M: HasParams>(m: &M) -> Result<(), ModelError> {
+    match int_param(m, MAX_SAMPLES) {
+        Some(v) if v < 1 => Err(ModelError::Parameter {
+            name: MAX_SAMPLES.to_string(),
+            reason: format!("must be at least 1, got {v}"),
+        }),
+        _ => Ok(()),
+    }
+}
+
 fn find<'a, M: HasParams>(m: &'a M, name: &str) -> Option<&'a Value> {
     let vr = M::variables().iter().position(|v| v.name == name)?;
     m.params().get(vr as u32)

@@ -5,7 +5,59 @@
 //! entry below.
 
 use crate::{docs, ControllerFmu, PlantFmu};
+use amsim_fmi2::variable::{format_real, Access, Causality, VarType};
 use amsim_fmi2::{description, documentation, Model};
+
+/// One variable as a system file sees it: name, causality, type and, for a settable
+/// variable, its start value as an XML literal.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Port {
+    /// The variable name.
+    pub name: &'static str,
+    /// Its causality.
+    pub causality: Causality,
+    /// Its type.
+    pub var_type: VarType,
+    /// The start value of a settable variable (`1.8`, `true`, `cngftsm`), else `None`.
+    pub start: Option<String>,
+}
+
+fn ports<M: Model>() -> Vec<Port> {
+    M::variables()
+        .iter()
+        .map(|v| {
+            let start = match &v.access {
+                Access::Real {
+                    set: Some(_),
+                    start,
+                    ..
+                } => Some(format_real(*start)),
+                Access::Integer {
+                    set: Some(_),
+                    start,
+                    ..
+                } => Some(start.to_string()),
+                Access::Boolean {
+                    set: Some(_),
+                    start,
+                    ..
+                } => Some(start.to_string()),
+                Access::String {
+                    set: Some(_),
+                    start,
+                    ..
+                } => Some((*start).to_string()),
+                _ => None,
+            };
+            Port {
+                name: v.name,
+                causality: v.causality,
+                var_type: v.var_type(),
+                start,
+            }
+        })
+        .collect()
+}
 
 /// One FMU: its model and the cdylib crate that exports it.
 #[derive(Debug, Clone, Copy)]
@@ -23,6 +75,8 @@ pub struct FmuModel {
     /// The introduction of `documentation/index.html`.
     pub intro: &'static str,
     documentation: fn(&str) -> String,
+    /// Every variable, in value-reference order (for the system files).
+    pub ports: fn() -> Vec<Port>,
 }
 
 impl FmuModel {
@@ -41,6 +95,7 @@ impl FmuModel {
             model_description: description::model_description::<M>,
             intro,
             documentation: documentation::documentation::<M>,
+            ports: ports::<M>,
         }
     }
 

@@ -37,6 +37,35 @@ pub fn periods_of(step: f64, h: f64) -> Option<u64> {
     }
 }
 
+/// Whether the times `a` and `b` agree within the tolerance (a communication point off the
+/// grid is the time the model reached, as the master computed it).
+#[inline]
+pub fn near(a: f64, b: f64, h: f64) -> bool {
+    (a - b).abs() <= TOL * h
+}
+
+/// The index of the first sample at or after `end` on the grid of period `h` (a sample within
+/// the tolerance of `end` counts as at it): a step ending at `end` runs the samples before it.
+/// `None` if `end` is negative, not finite or beyond the counter's exact range.
+pub fn first_sample_from(end: f64, h: f64) -> Option<u64> {
+    let j = (end / h - TOL).ceil().max(0.0);
+    (end.is_finite() && end >= 0.0 && j < 9.0e15).then_some(j as u64)
+}
+
+/// Where `t` lies on the grid of period `h`: `(k, offset)` with t = k·h + offset and
+/// 0 ≤ offset < h; `offset` is exactly 0 on a grid point (within the tolerance).
+pub fn position_of(t: f64, h: f64) -> Option<(u64, f64)> {
+    if let Some(k) = index_of(t, h) {
+        return Some((k, 0.0));
+    }
+    let k = (t / h).floor();
+    if !(t.is_finite() && k >= 0.0 && k < 9.0e15) {
+        return None;
+    }
+    let offset = t - k * h;
+    (offset > 0.0 && offset < h).then_some((k as u64, offset))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -54,5 +83,25 @@ mod tests {
         assert_eq!(periods_of(0.01, 0.001), Some(10));
         assert_eq!(periods_of(0.0005, 0.001), None);
         assert_eq!(periods_of(0.0015, 0.001), None);
+    }
+
+    #[test]
+    fn off_grid_positions_and_sample_counts() {
+        // A step [t, t + Δ) runs the samples k with t ≤ k·h < t + Δ.
+        assert_eq!(first_sample_from(0.1, 0.001), Some(100));
+        assert_eq!(first_sample_from(0.1005, 0.001), Some(101));
+        assert_eq!(first_sample_from(0.0, 0.001), Some(0));
+        assert_eq!(first_sample_from(-1.0, 0.001), None);
+        assert_eq!(first_sample_from(f64::INFINITY, 0.001), None);
+        // 0.064 s steps accumulated by a master still land on the grid.
+        let t: f64 = (0..5).map(|_| 0.064).sum();
+        assert_eq!(first_sample_from(t, 0.001), Some(320));
+        assert_eq!(position_of(t, 0.001), Some((320, 0.0)));
+        let (k, off) = position_of(0.0125, 0.001).unwrap();
+        assert_eq!(k, 12);
+        assert!((off - 0.0005).abs() < 1e-15);
+        assert_eq!(position_of(-0.5, 0.001), None);
+        assert!(near(0.0125, 0.0125 + 1e-12, 0.001));
+        assert!(!near(0.0125, 0.0126, 0.001));
     }
 }

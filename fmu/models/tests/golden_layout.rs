@@ -31,33 +31,48 @@ where
     snap
 }
 
-/// The earlier-interface snapshot in `file`, upgraded.
+/// The earlier-interface snapshot in `file`, saved under `legacy` (one of
+/// `M::LEGACY_GUIDS`), upgraded.
 fn upgraded<M: Model>(file: &str, legacy: &str) -> Snapshot<M::State> {
     let bytes = golden(file);
-    let (which, payload) = open(&bytes, &[M::INFO.guid, legacy]).expect(file);
-    assert_eq!(which, 1, "{file} is not a state of {legacy}");
-    M::upgrade(0, payload).unwrap_or_else(|e| panic!("{file}: {e}"))
+    let which = M::LEGACY_GUIDS
+        .iter()
+        .position(|g| *g == legacy)
+        .expect("a legacy GUID of the model");
+    let (found, payload) = open(&bytes, &[M::INFO.guid, legacy]).expect(file);
+    assert_eq!(found, 1, "{file} is not a state of {legacy}");
+    M::upgrade(which, payload).unwrap_or_else(|e| panic!("{file}: {e}"))
 }
 
 #[test]
 fn current_blobs_re_encode_to_the_same_bytes() {
-    current::<ControllerFmu>("amsim_controller-v2-t1s.bin");
-    current::<PlantFmu>("amsim_plant-v2-t1s.bin");
-    current::<ControllerFmu>("amsim_controller-v2-glibc-t1s.bin");
-    current::<PlantFmu>("amsim_plant-v2-glibc-t1s.bin");
+    current::<ControllerFmu>("amsim_controller-v3-t1s.bin");
+    current::<PlantFmu>("amsim_plant-v3-t1s.bin");
 }
 
 #[test]
 fn the_first_controller_interface_upgrades_to_the_second_at_the_same_point() {
     // Both saved by builds before the deterministic maths, from the same run.
-    let v2 = current::<ControllerFmu>("amsim_controller-v2-glibc-t1s.bin");
+    let v2 = upgraded::<ControllerFmu>("amsim_controller-v2-glibc-t1s.bin", controller::GUID_V2);
     let v1 = upgraded::<ControllerFmu>("amsim_controller-v1-t1s.bin", controller::GUID_V1);
     assert_eq!(v1, v2);
 }
 
 #[test]
 fn the_first_plant_interface_upgrades_to_the_second_at_the_same_point() {
-    let v2 = current::<PlantFmu>("amsim_plant-v2-glibc-t1s.bin");
+    let v2 = upgraded::<PlantFmu>("amsim_plant-v2-glibc-t1s.bin", plant::GUID_V2);
     let v1 = upgraded::<PlantFmu>("amsim_plant-v1-t1s.bin", plant::GUID_V1);
     assert_eq!(v1, v2);
+}
+
+/// The second interfaces' blobs (saved on the grid, as every v2 state was) upgrade to exactly
+/// the third's blobs of the same point of the same run.
+#[test]
+fn the_second_interfaces_upgrade_to_the_third_at_the_same_point() {
+    let v3 = current::<ControllerFmu>("amsim_controller-v3-t1s.bin");
+    let v2 = upgraded::<ControllerFmu>("amsim_controller-v2-t1s.bin", controller::GUID_V2);
+    assert_eq!(v2, v3);
+    let v3 = current::<PlantFmu>("amsim_plant-v3-t1s.bin");
+    let v2 = upgraded::<PlantFmu>("amsim_plant-v2-t1s.bin", plant::GUID_V2);
+    assert_eq!(v2, v3);
 }

@@ -12,9 +12,11 @@ use amsim_fmu_models::{params, ControllerFmu, PlantFmu};
 
 /// Bump together with the GUID when an FMU's state layout changes (both went to 2 with the
 /// second interface: the controller's with the force-feedback integrator, the plant's with the
-/// rotor lag states and the held force-sensor reading).
-const CONTROLLER_STATE_LAYOUT: u32 = 2;
-const PLANT_STATE_LAYOUT: u32 = 2;
+/// rotor lag states and the held force-sensor reading; to 3 with the third, variable
+/// communication steps: the controller's off-grid point and held output, the plant's
+/// sub-sample offset).
+const CONTROLLER_STATE_LAYOUT: u32 = 3;
+const PLANT_STATE_LAYOUT: u32 = 3;
 
 #[test]
 fn guids_end_in_the_interface_fingerprint() {
@@ -43,7 +45,7 @@ fn parameter_start_values_are_the_paper_scenario() {
     let all = params::scenario(
         &c,
         "test",
-        |n| !["controller", "external_references"].contains(&n),
+        |n| !amsim_fmu_models::controller::variables::NON_SCENARIO.contains(&n),
         true,
     )
     .unwrap();

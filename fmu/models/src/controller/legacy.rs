@@ -164,6 +164,60 @@ pub fn upgrade_v1(payload: &[u8]) -> Result<Snapshot<ControllerState>, ModelErro
                 stack: r.stack.upgrade(),
                 base: r.base.upgrade(),
                 published: r.published,
+                off_grid: None,
+            }),
+        },
+    })
+}
+
+/// The second interface's running loop (no off-grid communication point).
+#[derive(Debug, Clone, Deserialize)]
+struct RunV2 {
+    k: u64,
+    applied: Command,
+    stack: (ObserverState, LawState),
+    base: (ObserverState, LawState),
+    published: Option<ControllerOutput>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+struct ControllerStateV2 {
+    start_time: f64,
+    inputs_changed: bool,
+    run: Option<RunV2>,
+}
+
+/// Upgrade a second-interface payload: its settable variables were today's without
+/// [`super::variables::NEW_IN_V3`] (which take their start values), and its communication
+/// points were always samples.
+pub fn upgrade_v2(payload: &[u8]) -> Result<Snapshot<ControllerState>, ModelError> {
+    use amsim_fmi2::VariableTable;
+    let old: Snapshot<ControllerStateV2> =
+        decode_payload(payload).map_err(|source| ModelError::Upgrade {
+            guid: super::GUID_V2,
+            source,
+        })?;
+    let v2_names: Vec<&str> = super::ControllerFmu::variables()
+        .iter()
+        .filter(|v| crate::upgrade::settable_start(&v.access).is_some())
+        .map(|v| v.name)
+        .filter(|n| !super::variables::NEW_IN_V3.contains(n))
+        .collect();
+    let values = crate::upgrade::values_by_name::<super::ControllerFmu>(&v2_names, old.values)?;
+    Ok(Snapshot {
+        lifecycle: old.lifecycle,
+        values,
+        last_successful_time: old.last_successful_time,
+        model: ControllerState {
+            start_time: old.model.start_time,
+            inputs_changed: old.model.inputs_changed,
+            run: old.model.run.map(|r| RunState {
+                k: r.k,
+                applied: r.applied,
+                stack: r.stack,
+                base: r.base,
+                published: r.published,
+                off_grid: None,
             }),
         },
     })

@@ -6,6 +6,14 @@
 //! before the next read. `fmi2DoStep(t_k, h)` commits the sample that was **last published**
 //! (read), or computes it from the current inputs if none was read, and moves to k + 1.
 //!
+//! Any other communication step: the controller samples on its own grid. `fmi2DoStep(t, Δ)`
+//! runs every sample k with t ≤ t_k < t + Δ, in order, each from the inputs as they were set
+//! at t (the first one, if t is a sample, is the one published at t), and commits them. A
+//! communication point between samples publishes the output of the last sample committed
+//! (zero-order hold; inputs set there reach the next sample). A step of exactly h from a
+//! sample is the one-sample step above, bit for bit. A step that would run more than
+//! `fmu.max_samples_per_step` samples is refused and changes nothing.
+//!
 //! - A Gauss-Seidel master (set plant outputs → read controller outputs → set plant inputs →
 //!   step both) therefore runs exactly the in-process loop, bit for bit.
 //! - A Jacobi master (read every output after the step, then set every input, then step: what
@@ -19,7 +27,7 @@ pub mod state;
 pub mod variables;
 
 use crate::params;
-use crate::timing::{index_of, is_one_period, is_sample};
+use crate::timing::{first_sample_from, index_of, is_one_period, is_sample, near, position_of};
 use amsim_controller::closed_loop::ControllerOutput;
 use amsim_controller::law::LawState;
 use amsim_controller::observer::ObserverState;
@@ -28,7 +36,7 @@ use amsim_controller::{ControllerKind, ControllerStack};
 use amsim_fmi2::store::{HasParams, ParamStore};
 use amsim_fmi2::{Model, ModelError, ModelInfo, Variable, VariableTable};
 use amsim_plant::State;
-use state::{ControllerState, RunState};
+use state::{ControllerState, OffGrid, RunState};
 
 /// The running loop of one instance.
 #[derive(Debug, Clone)]
@@ -42,6 +50,8 @@ struct Run {
     published: Option<ControllerOutput>,
     /// Whether every value of `published` is finite.
     published_finite: bool,
+    /// Set while the communication point is between samples (then `k` is the next sample).
+    off_grid: Option<OffGrid>,
 }
 
 /// One instance of the controller FMU.
@@ -81,7 +91,11 @@ pub use legacy::GUID_V1;
 
 /// The controller's GUID. Change it (and the fingerprint test) whenever the variables or the
 /// FMU-state layout change.
-pub const GUID: &str = "amsim-controller-fmi2-v2-icbe79ed09c32c7b0";
+pub const GUID: &str = "amsim-controller-fmi2-v3-i19a04a5287464401";
+
+/// The GUID of the second interface (before variable communication steps), whose serialized
+/// states are still read.
+pub const GUID_V2: &str = "amsim-controller-fmi2-v2-icbe79ed09c32c7b0";
 
 const NOT_INITIALIZED: ModelError = ModelError::NotInitialized {
     model: "controller",
@@ -110,6 +124,7 @@ impl ControllerFmu {
 
     fn build(&mut self) -> Result<(), ModelError> {
         let (sc, kind) = self.configuration()?;
+        params::validate_max_samples(self)?;
         let h = sc.simulation.h;
         let k = index_of(self.start_time, h).ok_or(ModelError::StartTime {
             start: self.start_time,
@@ -126,6 +141,7 @@ impl ControllerFmu {
             base,
             published: None,
             published_finite: true,
+            off_grid: None,
         });
         self.params.mark_applied();
         Ok(())
@@ -142,13 +158,20 @@ impl ControllerFmu {
     /// if it is not finite.
     #[inline]
     pub(crate) fn output(&mut self) -> Result<&ControllerOutput, ModelError> {
-        let cached = !self.inputs_changed
-            && !self.params.changed()
-            && self.run.as_ref().is_some_and(|r| r.published.is_some());
+        let held =
+            !self.params.changed() && self.run.as_ref().is_some_and(|r| r.off_grid.is_some());
+        let cached = held
+            || (!self.inputs_changed
+                && !self.params.changed()
+                && self.run.as_ref().is_some_and(|r| r.published.is_some()));
         if !cached {
             self.compute()?;
         }
         match &self.run {
+            // Between samples: the last committed sample's output (always finite).
+            Some(Run {
+                off_grid: Some(o), ..
+            }) if held => Ok(&o.held),
             Some(Run {
                 published: Some(o),
                 published_finite: true,
@@ -194,6 +217,33 @@ impl ControllerFmu {
         run.published = Some(out);
         self.inputs_changed = false;
         Ok(())
+    }
+
+    /// Commit the current sample (the published output, or one computed now from the
+    /// inputs) and move to the next; a non-finite sample is not committed.
+    #[inline]
+    fn commit(&mut self) -> Result<ControllerOutput, ModelError> {
+        if self.run.as_ref().is_some_and(|r| r.published.is_none()) {
+            self.compute()?;
+        }
+        // `compute` leaves `run` built (it fails otherwise), so this does not rebuild.
+        let run = self.run.as_mut().ok_or(NOT_INITIALIZED)?;
+        let out = match (&run.published, run.published_finite) {
+            (Some(o), true) => *o,
+            // The sample is not committed: the controller stays at t_k.
+            _ => {
+                return Err(ModelError::Diverged {
+                    what: run.divergence(),
+                    t: run.k as f64 * run.h,
+                    source: None,
+                })
+            }
+        };
+        run.applied = out.command;
+        run.k += 1;
+        run.published = None;
+        self.inputs_changed = false;
+        Ok(out)
     }
 
     pub(crate) fn tilt_guard_hits(&mut self) -> Result<i32, ModelError> {
@@ -298,49 +348,56 @@ impl Model for ControllerFmu {
     fn do_step(&mut self, t: f64, step: f64) -> Result<(), ModelError> {
         let run = self.running()?;
         let (h, k) = (run.h, run.k);
-        if !is_sample(t, h, k) {
+        let here = match &run.off_grid {
+            None => is_sample(t, h, k),
+            Some(o) => near(t, o.t, h),
+        };
+        if !here {
             return Err(ModelError::CommunicationPoint {
                 model: "controller",
                 got: t,
-                expected: k as f64 * h,
+                expected: run.off_grid.as_ref().map_or(k as f64 * h, |o| o.t),
                 sample: k,
             });
         }
-        if !is_one_period(step, h) {
-            return Err(ModelError::StepSize {
-                got: step,
-                rule: format!(
-                    "differs from the sample period simulation.h = {h} s: the controller samples once per step"
-                ),
-            });
+        if run.off_grid.is_none() && is_one_period(step, h) {
+            self.commit()?;
+            return Ok(());
         }
-        if run.published.is_none() {
-            self.compute()?;
+        // Any other step: every sample k with t ≤ t_k < t + step, then hold.
+        let end = t + step;
+        let end_k = first_sample_from(end, h).ok_or_else(|| ModelError::StepSize {
+            got: step,
+            rule: format!("from t = {t} s ends beyond the controller's sample counter"),
+        })?;
+        let count = end_k.saturating_sub(k);
+        params::check_max_samples(self, count, step)?;
+        let mut last = None;
+        for _ in 0..count {
+            last = Some(self.commit()?);
         }
-        // `compute` leaves `run` built (it fails otherwise), so this does not rebuild.
         let run = self.run.as_mut().ok_or(NOT_INITIALIZED)?;
-        let command = match (&run.published, run.published_finite) {
-            (Some(o), true) => o.command,
-            // The sample is not committed: the controller stays at t_k.
-            _ => {
-                return Err(ModelError::Diverged {
-                    what: run.divergence(),
-                    t: run.k as f64 * run.h,
-                    source: None,
-                })
-            }
+        let on_grid = position_of(end, h).is_some_and(|(j, off)| off == 0.0 && j == run.k);
+        run.off_grid = if on_grid {
+            None
+        } else {
+            let held = match (last, run.off_grid.take()) {
+                (Some(o), _) => o,
+                (None, Some(o)) => o.held,
+                // A step shorter than the tolerance from a sample: still at that sample.
+                (None, None) => return Ok(()),
+            };
+            Some(OffGrid { t: end, held })
         };
-        run.applied = command;
-        run.k += 1;
-        run.published = None;
-        self.inputs_changed = false;
         Ok(())
     }
+
+    const CAN_HANDLE_VARIABLE_STEP: bool = true;
 
     fn time(&self) -> f64 {
         self.run
             .as_ref()
-            .map(|r| r.k as f64 * r.h)
+            .map(|r| r.off_grid.as_ref().map_or(r.k as f64 * r.h, |o| o.t))
             .unwrap_or(self.start_time)
     }
 
@@ -354,6 +411,7 @@ impl Model for ControllerFmu {
                 stack: r.stack.snapshot(),
                 base: r.base,
                 published: r.published,
+                off_grid: r.off_grid,
             }),
         }
     }
@@ -377,7 +435,7 @@ impl Model for ControllerFmu {
         self.output().map(|o| &o.command.u[..])
     }
 
-    const LEGACY_GUIDS: &'static [&'static str] = &[legacy::GUID_V1];
+    const LEGACY_GUIDS: &'static [&'static str] = &[legacy::GUID_V1, GUID_V2];
 
     fn upgrade(
         which: usize,
@@ -385,6 +443,7 @@ impl Model for ControllerFmu {
     ) -> Result<amsim_fmi2::snapshot::Snapshot<ControllerState>, ModelError> {
         match which {
             0 => legacy::upgrade_v1(payload),
+            1 => legacy::upgrade_v2(payload),
             _ => Err(ModelError::State {
                 reason: format!("unknown earlier interface {which}"),
             }),
@@ -407,6 +466,7 @@ impl Model for ControllerFmu {
                 run.stack.restore(&rs.stack);
                 run.base = rs.base;
                 run.published = rs.published;
+                run.off_grid = rs.off_grid;
                 run.published_finite = run.published.as_ref().is_none_or(all_finite);
             }
         }

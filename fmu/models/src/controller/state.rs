@@ -36,4 +36,16 @@ pub struct RunState {
     pub base: StackState,
     /// The output published for sample k, if computed.
     pub published: Option<ControllerOutput>,
+    /// Set while the communication point is between samples (interface v3).
+    pub off_grid: Option<OffGrid>,
+}
+
+/// A communication point between two samples: its time and the output held there (the last
+/// committed sample's).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct OffGrid {
+    /// The communication point, s (as the master's step reached it).
+    pub t: f64,
+    /// The output of the last committed sample.
+    pub held: ControllerOutput,
 }

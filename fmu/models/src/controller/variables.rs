@@ -76,7 +76,7 @@ macro_rules! out {
 macro_rules! head {
     () => { [
     param!(Real "simulation.h", Some("s"), 0.001,
-        "Sample period h of the controller. The communication step must equal it."),
+        "Sample period h of the controller: it samples at t_k = k h whatever the communication step"),
     param!(String "controller", ControllerKind::PAPER.name(), &ControllerKind::NAMES,
         concat!("Control law: ", amsim_controller::law_text!(names, ", "),
             " (default ", amsim_controller::law_text!(paper_name), ", the paper's)")),
@@ -289,6 +289,9 @@ macro_rules! tail {
         },
         dependencies: Dependencies::AllInputs,
     },
+    // Parameters of the third interface, after everything (the earlier value references stay).
+    param!(Integer "fmu.max_samples_per_step", crate::params::MAX_SAMPLES_DEFAULT,
+        "Most samples one fmi2DoStep may run (>= 1); a longer step returns fmi2Error"),
     ] };
 }
 
@@ -338,7 +341,14 @@ const TAIL_LEN: usize = (&tail!() as &[V]).len();
 const LEN: usize = HEAD_LEN + GAIN_PARAM_COUNT + TAIL_LEN;
 
 /// Parameters that are not scenario keys.
-pub const NON_SCENARIO: &[&str] = &["controller", "external_references"];
+pub const NON_SCENARIO: &[&str] = &[
+    "controller",
+    "external_references",
+    crate::params::MAX_SAMPLES,
+];
+
+/// The settable variables that the second interface (GUID [`super::GUID_V2`]) did not have.
+pub const NEW_IN_V3: &[&str] = &[crate::params::MAX_SAMPLES];
 
 /// The value reference of the input or output called `name` (evaluated at compile time; a
 /// name that is not in the table fails the build).

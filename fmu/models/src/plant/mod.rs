@@ -2,9 +2,15 @@
 //!
 //! At communication point t_k = k·h the outputs are the state x(t_k), the true disturbances at
 //! t_k and the contact force; `fmi2DoStep(t_k, n·h)` integrates n RK4 periods with the inputs
-//! U1–U4 held, through `PlantStack::advance` (the in-process loop's own code). A state that
-//! becomes non-finite is not kept: the step returns `fmi2Discard` ([`ModelError::Diverged`])
-//! and the plant stays at the last finite period, whose time is the last successful time.
+//! U1–U4 held, through `PlantStack::advance` (the in-process loop's own code). Any other step
+//! integrates to the exact communication point: the interval is cut at the sample boundaries
+//! t_k, whole periods are `PlantStack::advance` and the parts before the first and after the
+//! last boundary are shorter integrations (`PlantStack::advance_part`); between samples the
+//! outputs are the state at that time, with the sensor noise of the last sample and the force
+//! sensor's held reading. A step that would cross more than `fmu.max_samples_per_step`
+//! sample periods is refused. A state that becomes non-finite is not kept: the step returns
+//! `fmi2Discard` ([`ModelError::Diverged`]) and the plant stays at the last finite part,
+//! whose time is the last successful time.
 //!
 //! The realism parameters (`sensors.*`, `actuators.*`, `mismatch.*`) configure the same
 //! [`PlantStack`] as a scenario file: the state outputs are then the noisy measurement
@@ -18,7 +24,7 @@ mod legacy;
 pub mod variables;
 
 use crate::params;
-use crate::timing::{index_of, is_sample, periods_of};
+use crate::timing::{index_of, is_sample, near, periods_of, position_of};
 use amsim_controller::closed_loop::{PlantStack, Truth};
 use amsim_controller::signals::Command;
 use amsim_fmi2::store::{HasParams, ParamStore};
@@ -29,19 +35,27 @@ use serde::{Deserialize, Serialize};
 
 /// The plant's GUID. Change it (and the fingerprint test) whenever the variables or the
 /// FMU-state layout change.
-pub const GUID: &str = "amsim-plant-fmi2-v2-i27166ff71124c36c";
+pub const GUID: &str = "amsim-plant-fmi2-v3-ie0b6a186823a44c4";
 
 /// The GUID of the first interface (before the contact and realism parameters), whose serialized states
 /// are still read.
 pub const GUID_V1: &str = "amsim-plant-fmi2-v1-ic29e29067ec718c2";
+
+/// The GUID of the second interface (before variable communication steps: no sub-sample time
+/// in the state, no `fmu.max_samples_per_step`), whose serialized states are still read.
+pub const GUID_V2: &str = "amsim-plant-fmi2-v2-i27166ff71124c36c";
 
 const NOT_INITIALIZED: ModelError = ModelError::NotInitialized { model: "plant" };
 
 #[derive(Debug, Clone)]
 struct Run {
     stack: PlantStack,
+    /// The sample period the plant is in: its time is t_k + `offset`.
     k: u64,
-    truth: Option<(u64, Truth)>,
+    /// Time since t_k, s (0 ≤ offset < h; exactly 0 on the grid).
+    offset: f64,
+    /// The truth of `(k, offset bits)`, computed once per communication point.
+    truth: Option<(u64, u64, Truth)>,
 }
 
 /// One instance of the plant FMU.
@@ -63,6 +77,8 @@ pub struct PlantState {
     pub run: Option<(u64, State, f64)>,
     /// The rotor lag states (thrusts, N) when `actuators.enabled`.
     pub rotors: Option<[f64; 4]>,
+    /// Time since sample k, s (0 on the grid; a master's communication point between samples).
+    pub offset: f64,
 }
 
 impl VariableTable for PlantFmu {
@@ -166,6 +182,7 @@ impl PlantFmu {
 
     fn build(&mut self) -> Result<(), ModelError> {
         let sc = self.configuration()?;
+        params::validate_max_samples(self)?;
         let k = index_of(self.start_time, sc.simulation.h).ok_or(ModelError::StartTime {
             start: self.start_time,
             period: sc.simulation.h,
@@ -173,6 +190,7 @@ impl PlantFmu {
         self.run = Some(Run {
             stack: PlantStack::from_scenario(&sc),
             k,
+            offset: 0.0,
             truth: None,
         });
         self.params.mark_applied();
@@ -189,16 +207,16 @@ impl PlantFmu {
     /// The state the sensors report at the current sample (the true state without noise).
     pub(crate) fn measured(&mut self) -> Result<[f64; 12], ModelError> {
         let run = self.running()?;
-        Ok(run.stack.measure(run.k).state.0)
+        Ok(run.stack.measure_between(run.k, run.offset).state.0)
     }
 
     pub(crate) fn truth(&mut self) -> Result<Truth, ModelError> {
         let run = self.running()?;
         match run.truth {
-            Some((k, t)) if k == run.k => Ok(t),
+            Some((k, off, t)) if k == run.k && off == run.offset.to_bits() => Ok(t),
             _ => {
-                let t = run.stack.truth(run.k);
-                run.truth = Some((run.k, t));
+                let t = run.stack.truth_between(run.k, run.offset);
+                run.truth = Some((run.k, run.offset.to_bits(), t));
                 Ok(t)
             }
         }
@@ -206,7 +224,7 @@ impl PlantFmu {
 
     pub(crate) fn external_attitude(&mut self, j: usize) -> Result<f64, ModelError> {
         let run = self.running()?;
-        let t = run.stack.time(run.k);
+        let t = run.stack.time(run.k) + run.offset;
         Ok(run.stack.plant_mut().disturbance_at(t)[3 + j])
     }
 
@@ -217,10 +235,47 @@ impl PlantFmu {
         Ok(p.m * p.g * amsim_plant::maths::tan(run.stack.plant().state().0[4]))
     }
 
+    /// Check that a step of `periods` sample periods is within `fmu.max_samples_per_step`.
+    fn max_samples(&self, periods: u64, step: f64) -> Result<(), ModelError> {
+        crate::params::check_max_samples(self, periods, step)
+    }
+
     pub(crate) fn thrust_x(&mut self) -> Result<f64, ModelError> {
         let u1 = self.u[0];
         let run = self.running()?;
         Ok(thrust_x(u1, run.stack.plant().state().angles()))
+    }
+}
+
+impl Run {
+    /// Integrate the part [t_k + offset, t_k + to] of the current sample period (`to == h`
+    /// ends it: the plant moves to the next sample). A divergence keeps the state (and the
+    /// held sensor reading and rotor states) from before the part.
+    fn part(&mut self, offset: f64, to: f64, cmd: &Command) -> Result<(), ModelError> {
+        let h = self.stack.h();
+        let dt = if offset == 0.0 { to } else { to - offset };
+        let before: State = *self.stack.plant().state();
+        let hold = self.stack.sensor_hold();
+        let rotors = self.stack.plant().rotor_thrusts();
+        if let Err(d) = self.stack.advance_part(self.k, offset, dt, cmd) {
+            self.stack.plant_mut().set_state(before);
+            self.stack.set_sensor_hold(hold);
+            if let Some(r) = rotors {
+                self.stack.plant_mut().set_rotor_thrusts(r);
+            }
+            return Err(ModelError::Diverged {
+                what: "the plant diverged".to_string(),
+                t: self.stack.time(self.k) + offset,
+                source: Some(Box::new(d)),
+            });
+        }
+        if to == h {
+            self.k += 1;
+            self.offset = 0.0;
+        } else {
+            self.offset = to;
+        }
+        Ok(())
     }
 }
 
@@ -259,51 +314,62 @@ impl Model for PlantFmu {
         let u = self.u;
         let run = self.running()?;
         let h = run.stack.h();
-        if !is_sample(t, h, run.k) {
+        let now = run.stack.time(run.k) + run.offset;
+        let here = if run.offset == 0.0 {
+            is_sample(t, h, run.k)
+        } else {
+            near(t, now, h)
+        };
+        if !here {
             return Err(ModelError::CommunicationPoint {
                 model: "plant",
                 got: t,
-                expected: run.stack.time(run.k),
+                expected: now,
                 sample: run.k,
             });
         }
-        let n = if step == h {
+        let whole = if run.offset != 0.0 {
+            None
+        } else if step == h {
             Some(1)
         } else {
             periods_of(step, h)
         };
-        let n = n.ok_or_else(|| ModelError::StepSize {
-            got: step,
-            rule: format!("is not a whole number of periods simulation.h = {h} s"),
-        })?;
         let cmd = Command { u, virt: [0.0; 3] };
-        for _ in 0..n {
-            // Each period from the last finite state: a divergence keeps the state (and the
-            // held sensor reading) of the period before it.
-            let before: State = *run.stack.plant().state();
-            let hold = run.stack.sensor_hold();
-            let rotors = run.stack.plant().rotor_thrusts();
-            if let Err(d) = run.stack.advance(run.k, &cmd) {
-                run.stack.plant_mut().set_state(before);
-                run.stack.set_sensor_hold(hold);
-                if let Some(r) = rotors {
-                    run.stack.plant_mut().set_rotor_thrusts(r);
-                }
-                return Err(ModelError::Diverged {
-                    what: "the plant diverged".to_string(),
-                    t: run.stack.time(run.k),
-                    source: Some(Box::new(d)),
-                });
+        if let Some(n) = whole {
+            // On the grid, whole periods: the in-process loop's own steps.
+            if n > 1 {
+                self.max_samples(n, step)?;
             }
-            run.k += 1;
+            let run = self.run.as_mut().ok_or(NOT_INITIALIZED)?;
+            for _ in 0..n {
+                run.part(0.0, h, &cmd)?;
+            }
+            return Ok(());
+        }
+        // Any other step: to the exact communication point t + step, cut at the samples.
+        let (end_k, end_offset) = position_of(t + step, h).ok_or_else(|| ModelError::StepSize {
+            got: step,
+            rule: format!("from t = {t} s ends beyond the plant's sample counter"),
+        })?;
+        let periods = end_k.saturating_sub(run.k) + u64::from(end_offset > 0.0);
+        self.max_samples(periods, step)?;
+        let run = self.run.as_mut().ok_or(NOT_INITIALIZED)?;
+        while run.k < end_k {
+            run.part(run.offset, h, &cmd)?;
+        }
+        if end_offset > run.offset {
+            run.part(run.offset, end_offset, &cmd)?;
         }
         Ok(())
     }
 
+    const CAN_HANDLE_VARIABLE_STEP: bool = true;
+
     fn time(&self) -> f64 {
         self.run
             .as_ref()
-            .map(|r| r.stack.time(r.k))
+            .map(|r| r.stack.time(r.k) + r.offset)
             .unwrap_or(self.start_time)
     }
 
@@ -318,10 +384,11 @@ impl Model for PlantFmu {
                 .run
                 .as_ref()
                 .and_then(|r| r.stack.plant().rotor_thrusts()),
+            offset: self.run.as_ref().map_or(0.0, |r| r.offset),
         }
     }
 
-    const LEGACY_GUIDS: &'static [&'static str] = &[GUID_V1];
+    const LEGACY_GUIDS: &'static [&'static str] = &[GUID_V1, GUID_V2];
 
     fn upgrade(
         which: usize,
@@ -329,6 +396,7 @@ impl Model for PlantFmu {
     ) -> Result<amsim_fmi2::snapshot::Snapshot<PlantState>, ModelError> {
         match which {
             0 => legacy::upgrade_v1(payload),
+            1 => legacy::upgrade_v2(payload),
             _ => Err(ModelError::State {
                 reason: format!("unknown earlier interface {which}"),
             }),
@@ -346,6 +414,7 @@ impl Model for PlantFmu {
                 self.build()?;
                 let run = self.run.as_mut().ok_or(NOT_INITIALIZED)?;
                 run.k = k;
+                run.offset = s.offset;
                 run.stack.plant_mut().set_state(x);
                 run.stack.set_sensor_hold(hold);
                 if let Some(t) = s.rotors {

@@ -246,7 +246,13 @@ pub static VARIABLES: &[V] = &[
         "The board sensor's reading of the contact force (held between sensor samples, with noise)",
         |m| m.truth().map(|t| t.measured)
     ),
+    param!(Integer "fmu.max_samples_per_step", crate::params::MAX_SAMPLES_DEFAULT,
+        "Most sample periods h one fmi2DoStep may integrate (>= 1); a longer step returns fmi2Error"),
 ];
+
+/// Number of variables of the second interface (GUID [`super::GUID_V2`]): the parameters of
+/// the third (variable communication steps) follow them.
+pub const V2_VARIABLES: usize = 97;
 
 /// Number of variables of the first interface (GUID [`super::GUID_V1`]): the contact and
 /// realism parameters and the contact-force outputs of the second follow them.
@@ -256,6 +262,7 @@ pub const V1_VARIABLES: usize = 60;
 /// components are assembled separately).
 pub fn is_scenario_key(name: &str) -> bool {
     !(name.starts_with("disturbance.")
+        || name.starts_with("fmu.")
         || name.starts_with("contact.point.")
         || name.starts_with("contact.normal."))
 }
