@@ -3,7 +3,8 @@
 # pinned FMI tools the FMU tests and examples use: fmpy (validate + FMU2Slave), the FMU
 # manipulation toolbox (`fmutool -check`), libcosimpy (the libcosim master), matplotlib (the
 # example's plot) and hyperqueue (its embedded server and worker run the sweep's HyperQueue
-# recipe in tests/cluster.rs). Re-running it only installs what is missing or pinned differently.
+# recipe in tests/cluster.rs) and ziglang (zig as the linker of `cargo xtask fmu`, through
+# cargo-zigbuild, so the FMU libraries need only glibc 2.17). Re-running it only installs what is missing or pinned differently.
 set -euo pipefail
 
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -16,6 +17,7 @@ pins=(
   "libcosimpy==0.0.6"
   "matplotlib==3.10.9"
   "hyperqueue==0.27.0"
+  "ziglang==0.17.1"
 )
 
 if [ ! -x "$venv/bin/python" ]; then

@@ -54,9 +54,12 @@ fn rustflags(root: &Path) -> String {
     flags.join(" ")
 }
 
-/// The venv Python that has the `ziglang` package (`scripts/python-env.sh` pins it).
+/// The Python that has the `ziglang` package: `$CARGO_ZIGBUILD_PYTHON_PATH`, else the venv's
+/// (`scripts/python-env.sh` pins ziglang).
 fn zig_python(root: &Path) -> Result<PathBuf> {
-    let py = root.join(".venv/bin/python");
+    let py = std::env::var_os("CARGO_ZIGBUILD_PYTHON_PATH")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| root.join(".venv/bin/python"));
     if !py.is_file() {
         let status = Command::new("bash")
             .arg(root.join("scripts/python-env.sh"))
@@ -66,11 +69,23 @@ fn zig_python(root: &Path) -> Result<PathBuf> {
             bail!("scripts/python-env.sh failed ({status})");
         }
     }
-    let ok = Command::new(&py)
-        .args(["-m", "ziglang", "version"])
-        .output()
-        .is_ok_and(|o| o.status.success());
-    if !ok {
+    let runs = || {
+        Command::new(&py)
+            .args(["-m", "ziglang", "version"])
+            .output()
+            .is_ok_and(|o| o.status.success())
+    };
+    if !runs() && std::env::var_os("CARGO_ZIGBUILD_PYTHON_PATH").is_none() {
+        // The venv predates the ziglang pin: let the script install what is missing.
+        let status = Command::new("bash")
+            .arg(root.join("scripts/python-env.sh"))
+            .status()
+            .context("running scripts/python-env.sh")?;
+        if !status.success() {
+            bail!("scripts/python-env.sh failed ({status})");
+        }
+    }
+    if !runs() {
         bail!(
             "{} -m ziglang does not run: run `bash scripts/python-env.sh` (it pins ziglang), or build with --host-linker",
             py.display()

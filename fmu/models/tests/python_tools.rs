@@ -123,6 +123,7 @@ fn libcosim_runs_the_pair_with_exactly_one_sample_of_delay() {
     let script = repo_root().join("fmu/models/tests/py/libcosim_closed_loop.py");
     let out = run(Process::new(python())
         .arg(script)
+        .arg("fmus")
         .arg(fmu("amsim_controller"))
         .arg(fmu("amsim_plant"))
         .arg(dir.join("delayed.csv"))
@@ -176,4 +177,139 @@ fn fmpy_stops_a_diverging_plant_at_its_last_successful_time() {
     let want: Vec<u64> = last_finite.0.iter().map(|v| v.to_bits()).collect();
     let got: Vec<u64> = state.iter().map(|v| v.to_bits()).collect();
     assert_eq!(got, want, "{out}");
+}
+
+/// fmpy's SSP master (`simulate_ssp`, see `py/fmpy_ssp.py`) as an in-process loop: connectors
+/// start at 0, every component steps before any value is transferred. Sample 0 and 1 see a
+/// zero measurement, sample k ≥ 2 the state of t_{k−1}; the plant's first period gets U = 0,
+/// period k ≥ 1 sample k's command. Row n is what fmpy records after its step n: the plant
+/// state at t_{n+1} and the command of sample n + 1.
+fn fmpy_ssp_run(sc: &Scenario, kind: ControllerKind, steps: u64) -> Vec<[f64; 16]> {
+    let mut plant = PlantStack::from_scenario(sc);
+    let mut ctl = ControllerStack::from_scenario(sc, kind);
+    let mut applied = Command::default();
+    let zero = amsim_plant::State([0.0; 12]);
+    let mut prev = zero;
+    let mut rows = Vec::new();
+    let mut sample = |k: u64, seen: amsim_plant::State, applied: &mut Command| {
+        let out = ctl.sample(
+            &Measurement {
+                t: k as f64 * sc.simulation.h,
+                state: seen,
+                force: 0.0,
+            },
+            applied,
+        );
+        *applied = out.command;
+        out.command
+    };
+    let mut cmd = sample(0, zero, &mut applied);
+    for n in 0..steps {
+        let u = if n == 0 { Command::default() } else { cmd };
+        let seen_next = if n == 0 { zero } else { prev };
+        plant.advance(n, &u).expect("the fmpy-order loop diverged");
+        let next = sample(n + 1, seen_next, &mut applied);
+        let x = plant.measure(n + 1).state;
+        let mut row = [0.0; 16];
+        row[..12].copy_from_slice(&x.0);
+        row[12..].copy_from_slice(&next.u);
+        rows.push(row);
+        prev = x;
+        cmd = next;
+    }
+    rows
+}
+
+#[test]
+fn fmpy_runs_the_ssp_in_its_documented_transfer_order() {
+    let dir = scratch("fmpy-ssp");
+    let sc = Scenario::paper();
+    let stop = 10.0;
+    let rows = fmpy_ssp_run(&sc, ControllerKind::Cngftsm, 10_000);
+    let mut s = amsim_plant::STATE_NAMES.join(",");
+    s.push_str(",U1,U2,U3,U4\n");
+    for r in &rows {
+        let v: Vec<String> = r.iter().map(|x| format!("{x:?}")).collect();
+        s.push_str(&v.join(","));
+        s.push('\n');
+    }
+    std::fs::write(dir.join("expected.csv"), s).unwrap();
+    let ssp = support::fmu_dir().join("amsim_closed_loop.ssp");
+    let script = repo_root().join("fmu/models/tests/py/fmpy_ssp.py");
+    let out = run(Process::new(python())
+        .arg(script)
+        .arg(&ssp)
+        .arg(dir.join("expected.csv"))
+        .arg(format!("{stop}")));
+    assert!(out.contains("3 passed, 0 failed"), "{out}");
+}
+
+#[test]
+fn libcosim_runs_the_system_files_with_exactly_one_sample_of_delay() {
+    let dir = scratch("libcosim-system");
+    let sc = Scenario::paper();
+    let kind = ControllerKind::Cngftsm;
+    write_csv(&dir.join("delayed.csv"), &delayed_run(&sc, kind));
+    write_csv(&dir.join("zero_delay.csv"), &simulate(&sc, kind).rows);
+    let script = repo_root().join("fmu/models/tests/py/libcosim_closed_loop.py");
+    for (mode, file) in [
+        ("ssp", "amsim_closed_loop.ssp"),
+        ("osp", "OspSystemStructure.xml"),
+    ] {
+        let out = run(Process::new(python())
+            .arg(&script)
+            .arg(mode)
+            .arg(support::fmu_dir().join(file))
+            .arg(dir.join("delayed.csv"))
+            .arg(dir.join("zero_delay.csv"))
+            .arg(kind.name()));
+        assert!(
+            out.contains("bit-identical to the in-process loop with one sample"),
+            "{mode}: {out}"
+        );
+    }
+}
+
+/// Each FMU alone in `fmpy.simulate_fmu` with fmpy's default step (0.064 s on 50 s), a 0.1 s
+/// step and a stop time that is not a multiple of h: all complete, and every grid point equals
+/// the 1 ms run bit for bit (`py/fmpy_alone.py`).
+#[test]
+fn fmpy_simulates_each_fmu_alone_with_its_default_step() {
+    let script = repo_root().join("fmu/models/tests/py/fmpy_alone.py");
+    let out = run(Process::new(python())
+        .arg(script)
+        .arg(fmu("amsim_controller"))
+        .arg(fmu("amsim_plant")));
+    assert!(out.contains("2 passed, 0 failed"), "{out}");
+    assert!(out.contains("(first 0.064 s"), "{out}");
+}
+
+/// `examples/replay_controller.py` on a 50 s CSV of the paper run (written as `amsim simulate`
+/// writes it): the set → read → step order gives back every command bit for bit; the generic
+/// set → step → read order does not (the one-sample shift docs/fmu.md describes).
+#[test]
+fn the_replay_example_reproduces_a_recorded_run_bit_for_bit() {
+    let dir = scratch("replay");
+    let sc = Scenario::paper();
+    let log = simulate(&sc, ControllerKind::Cngftsm);
+    assert_eq!(log.rows.len(), 50_001);
+    write_csv(&dir.join("cngftsm.csv"), &log.rows);
+    let out = run(Process::new(python())
+        .arg(repo_root().join("examples/replay_controller.py"))
+        .arg("--csv")
+        .arg(dir.join("cngftsm.csv"))
+        .arg("--fmu")
+        .arg(fmu("amsim_controller"))
+        .args(["--order", "both", "--check"]));
+    assert!(
+        out.contains("set-read-step: 50001 of 50001 rows bit-identical"),
+        "{out}"
+    );
+    assert!(out.contains("1 passed, 0 failed"), "{out}");
+    let shifted = out
+        .lines()
+        .find(|l| l.starts_with("set-step-read:"))
+        .unwrap_or_else(|| panic!("{out}"));
+    let same: usize = shifted.split_whitespace().nth(1).unwrap().parse().unwrap();
+    assert!(same < 100, "the shifted order matched {same} rows: {out}");
 }

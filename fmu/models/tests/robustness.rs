@@ -236,7 +236,7 @@ fn bad_step_sizes_and_times_are_refused() {
         (0.0, 0.0, "must be positive"),
         (0.0, -0.001, "must be positive"),
         (0.0, f64::NAN, "must be positive"),
-        (0.0, 0.002, "differs from the sample period"),
+        (0.0, 2000.0, "more than fmu.max_samples_per_step = 1000000"),
         (0.005, 0.001, "is not the controller's time"),
     ] {
         init(&mut inst);
@@ -245,12 +245,13 @@ fn bad_step_sizes_and_times_are_refused() {
         Common::reset(&mut inst).unwrap();
     }
     usable_after_reset(&ctl, &mut inst);
-    // The plant takes whole multiples of h, nothing else.
+    // The plant takes any step up to the bound, on the grid or not.
     let mut p = plant.import.instantiate_cs("p", false, true).unwrap();
     init(&mut p);
     CoSimulation::do_step(&p, 0.0, 0.01, true).expect("ten periods");
-    let msgs = logged(|| assert!(CoSimulation::do_step(&p, 0.01, 0.0015, true).is_err()));
-    assert!(has(&msgs, &["not a whole number of periods"]), "{msgs:?}");
+    CoSimulation::do_step(&p, 0.01, 0.0015, true).expect("one and a half periods");
+    let msgs = logged(|| assert!(CoSimulation::do_step(&p, 0.0115, 5000.0, true).is_err()));
+    assert!(has(&msgs, &["fmu.max_samples_per_step"]), "{msgs:?}");
 }
 
 #[test]

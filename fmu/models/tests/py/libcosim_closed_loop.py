@@ -7,7 +7,13 @@ state of t_k reaches it: sample k sees the measurement of t_{k-1} (one sample of
 run is compared bit for bit with the in-process loop that has exactly that delay
 (DELAYED_CSV), and its difference from the zero-delay run (ZERO_DELAY_CSV) is reported.
 
-usage: libcosim_closed_loop.py CONTROLLER_FMU PLANT_FMU DELAYED_CSV ZERO_DELAY_CSV KIND
+The pair is either wired here by name (`fmus`), or loaded from the system files that
+`cargo xtask fmu` writes: the SSP archive (`ssp`, `CosimExecution.from_ssp_file`: its
+connections, its default experiment's 1 ms fixed-step annotation and its parameter sets) or
+the OSP system structure (`osp`, `CosimExecution.from_osp_config_file`).
+
+usage: libcosim_closed_loop.py fmus CONTROLLER_FMU PLANT_FMU DELAYED_CSV ZERO_DELAY_CSV KIND
+       libcosim_closed_loop.py ssp|osp SYSTEM_FILE DELAYED_CSV ZERO_DELAY_CSV KIND
 """
 
 import csv
@@ -37,25 +43,42 @@ def bits(x):
 
 def main(argv):
     log_output_level(CosimLogLevel.WARNING)
-    ctl_path, plant_path, delayed_csv, zero_csv, kind = argv
+    mode = argv[0]
+    if mode == "fmus":
+        ctl_path, plant_path, delayed_csv, zero_csv, kind = argv[1:]
+    else:
+        system_path, delayed_csv, zero_csv, kind = argv[1:]
     header, delayed = read_csv(delayed_csv)
     _, zero = read_csv(zero_csv)
     h_ns = 1_000_000
     h = 0.001
     n = len(delayed) - 1
 
-    ex = CosimExecution.from_step_size(step_size=h_ns)
-    plant = ex.add_local_slave(CosimLocalSlave(fmu_path=plant_path, instance_name="plant"))
-    ctl = ex.add_local_slave(CosimLocalSlave(fmu_path=ctl_path, instance_name="controller"))
+    if mode == "fmus":
+        ex = CosimExecution.from_step_size(step_size=h_ns)
+        plant = ex.add_local_slave(CosimLocalSlave(fmu_path=plant_path, instance_name="plant"))
+        ctl = ex.add_local_slave(CosimLocalSlave(fmu_path=ctl_path, instance_name="controller"))
+    elif mode == "ssp":
+        # No step size given: the SSP's default-experiment annotation must supply 1 ms.
+        ex = CosimExecution.from_ssp_file(ssp_path=system_path)
+    elif mode == "osp":
+        ex = CosimExecution.from_osp_config_file(osp_path=system_path)
+    else:
+        sys.exit(f"unknown mode {mode!r}")
+    if mode != "fmus":
+        plant = ex.slave_index_from_instance_name("plant")
+        ctl = ex.slave_index_from_instance_name("controller")
+        assert plant is not None and ctl is not None, "the system has no plant/controller"
     pvr = {v.name.decode(): v.reference for v in ex.slave_variables(plant)}
     cvr = {v.name.decode(): v.reference for v in ex.slave_variables(ctl)}
-    assert ex.string_initial_value(ctl, cvr["controller"], kind)
-    # The measured state and the board sensor's reading (F_meas: 0 without a wall; the
-    # controller uses it with options.force_feedback = measured).
-    for name in STATE + ["F_meas"]:
-        assert ex.connect_real_variables(plant, pvr[name], ctl, cvr[name]) == 0, name
-    for name in U:
-        assert ex.connect_real_variables(ctl, cvr[name], plant, pvr[name]) == 0, name
+    if mode == "fmus":
+        assert ex.string_initial_value(ctl, cvr["controller"], kind)
+        # The measured state and the board sensor's reading (F_meas: 0 without a wall; the
+        # controller uses it with options.force_feedback = measured).
+        for name in STATE + ["F_meas"]:
+            assert ex.connect_real_variables(plant, pvr[name], ctl, cvr[name]) == 0, name
+        for name in U:
+            assert ex.connect_real_variables(ctl, cvr[name], plant, pvr[name]) == 0, name
     obs = CosimObserver.create_last_value()
     ex.add_observer(obs)
 
@@ -92,7 +115,7 @@ def main(argv):
     status = ex.status()
     assert abs(status.current_time * 1e-9 - n * h) < 1e-9 * n, status.current_time
 
-    print(f"{kind}: libcosim ran {n} steps ({n * h:.0f} s) in {dt:.1f} s")
+    print(f"{kind} ({mode}): libcosim ran {n} steps ({n * h:.0f} s) in {dt:.1f} s")
     print(
         "difference from the zero-delay in-process run: "
         + ", ".join(f"max|d{c}| = {v:.6g} (t = {where[c] * h:g} s)" for c, v in max_diff.items())
