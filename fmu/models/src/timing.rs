@@ -59,7 +59,7 @@ pub fn position_of(t: f64, h: f64) -> Option<(u64, f64)> {
         return Some((k, 0.0));
     }
     let k = (t / h).floor();
-    if !(t.is_finite() && k >= 0.0 && k < 9.0e15) {
+    if !(t.is_finite() && (0.0..9.0e15).contains(&k)) {
         return None;
     }
     let offset = t - k * h;

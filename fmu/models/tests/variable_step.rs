@@ -15,7 +15,7 @@ use amsim_controller::closed_loop::{ControllerStack, PlantStack};
 use amsim_controller::signals::{Command, Measurement};
 use amsim_controller::{ControllerKind, Scenario};
 use amsim_fmi2::host::Slave;
-use amsim_fmi2::{Model, VariableTable};
+use amsim_fmi2::VariableTable;
 use amsim_fmu_models::{ControllerFmu, PlantFmu};
 use amsim_plant::State;
 
@@ -227,5 +227,11 @@ fn a_step_over_the_sample_bound_is_refused_and_changes_nothing() {
     small.initialize(0.0).unwrap();
     small.do_step(0.0, 0.01).expect("ten samples");
     assert!(small.do_step(0.01, 0.011).is_err());
-    assert!(ControllerFmu::CAN_HANDLE_VARIABLE_STEP && PlantFmu::CAN_HANDLE_VARIABLE_STEP);
+    for m in amsim_fmu_models::MODELS {
+        assert!(
+            (m.model_description)().contains(r#"canHandleVariableCommunicationStepSize="true""#),
+            "{} does not declare variable communication steps",
+            m.identifier
+        );
+    }
 }
