@@ -2,19 +2,7 @@
 
 use anyhow::{Context, Result};
 
-/// Civil date `(year, month, day)` of `days` since 1970-01-01 (Howard Hinnant's algorithm).
-pub fn civil_from_days(days: i64) -> (i64, u8, u8) {
-    let z = days + 719_468;
-    let era = z.div_euclid(146_097);
-    let doe = z.rem_euclid(146_097);
-    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
-    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-    let mp = (5 * doy + 2) / 153;
-    let d = (doy - (153 * mp + 2) / 5 + 1) as u8;
-    let m = if mp < 10 { mp + 3 } else { mp - 9 } as u8;
-    let y = yoe + era * 400 + i64::from(m <= 2);
-    (y, m, d)
-}
+pub use amsim_fmi2::description::civil_from_days;
 
 /// The timestamp to store, from `SOURCE_DATE_EPOCH` (clamped to the ZIP range 1980–2107).
 pub fn zip_time() -> Result<zip::DateTime> {

@@ -40,6 +40,35 @@ pub fn dependency_indices<M: Model>(var: &Variable<M>) -> Vec<usize> {
     }
 }
 
+/// Civil date `(year, month, day)` of `days` since 1970-01-01 (Howard Hinnant's algorithm).
+pub fn civil_from_days(days: i64) -> (i64, u8, u8) {
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = (doy - (153 * mp + 2) / 5 + 1) as u8;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 } as u8;
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    (y, m, d)
+}
+
+/// `generationDateAndTime` (xs:dateTime, UTC) of `SOURCE_DATE_EPOCH` seconds, the
+/// reproducible-builds convention; `None` when it is unset or not a whole number ≥ 0 (the
+/// attribute is then left out, so the description stays reproducible).
+pub fn generation_date_time(source_date_epoch: Option<&str>) -> Option<String> {
+    let secs: i64 = source_date_epoch?.trim().parse().ok().filter(|s| *s >= 0)?;
+    let (y, mo, d) = civil_from_days(secs.div_euclid(86_400));
+    let rem = secs.rem_euclid(86_400);
+    Some(format!(
+        "{y:04}-{mo:02}-{d:02}T{:02}:{:02}:{:02}Z",
+        rem / 3600,
+        rem / 60 % 60,
+        rem % 60
+    ))
+}
+
 /// The complete `modelDescription.xml` of model `M`.
 pub fn model_description<M: Model>() -> String {
     let info = M::INFO;
@@ -47,11 +76,16 @@ pub fn model_description<M: Model>() -> String {
     let _ = writeln!(x, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
     let _ = writeln!(
         x,
-        r#"<fmiModelDescription fmiVersion="2.0" modelName="{}" guid="{}" description="{}" version="{}" generationTool="amsim-fmi2" variableNamingConvention="flat" numberOfEventIndicators="0">"#,
+        r#"<fmiModelDescription fmiVersion="2.0" modelName="{}" guid="{}" description="{}" version="{}" license="{}" generationTool="amsim {}"{} variableNamingConvention="flat" numberOfEventIndicators="0">"#,
         escape(info.model_name),
         escape(info.guid),
         escape(info.description),
-        escape(info.version)
+        escape(info.version),
+        escape(env!("CARGO_PKG_LICENSE")),
+        escape(info.version),
+        generation_date_time(std::env::var("SOURCE_DATE_EPOCH").ok().as_deref())
+            .map(|d| format!(r#" generationDateAndTime="{d}""#))
+            .unwrap_or_default()
     );
     let _ = writeln!(
         x,
@@ -171,6 +205,23 @@ pub fn interface_fingerprint<M: Model>(state_layout: u32) -> u64 {
 #[cfg(test)]
 mod tests {
     use super::escape;
+
+    #[test]
+    fn generation_dates_follow_source_date_epoch() {
+        use super::generation_date_time as g;
+        assert_eq!(g(Some("0")).as_deref(), Some("1970-01-01T00:00:00Z"));
+        assert_eq!(
+            g(Some("1704067200")).as_deref(),
+            Some("2024-01-01T00:00:00Z")
+        );
+        assert_eq!(
+            g(Some("1709210096")).as_deref(),
+            Some("2024-02-29T12:34:56Z")
+        );
+        assert_eq!(g(None), None);
+        assert_eq!(g(Some("soon")), None);
+        assert_eq!(g(Some("-5")), None);
+    }
 
     #[test]
     fn escapes_markup() {
