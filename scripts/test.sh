@@ -28,7 +28,7 @@ fi
 
 # cargo-zigbuild: `cargo xtask fmu` (run by the FMU tests) links the FMU libraries with zig
 # against glibc 2.17 (docs/fmu.md); xtask would install it itself, this makes it visible.
-if ! cargo zigbuild --version >/dev/null 2>&1; then
+if ! cargo zigbuild --help >/dev/null 2>&1; then
   say "installing cargo-zigbuild"
   cargo install --locked cargo-zigbuild --version 0.25.0
 fi

@@ -96,8 +96,9 @@ fn zig_python(root: &Path) -> Result<PathBuf> {
 
 /// Install cargo-zigbuild from crates.io if `cargo zigbuild` is not available.
 fn ensure_zigbuild(cargo: &std::ffi::OsStr) -> Result<()> {
+    // (`cargo zigbuild --version` is not a valid invocation; `--help` is.)
     let have = Command::new(cargo)
-        .args(["zigbuild", "--version"])
+        .args(["zigbuild", "--help"])
         .output()
         .is_ok_and(|o| o.status.success());
     if have {
