@@ -3,7 +3,9 @@
 # pinned FMI tools the FMU tests and examples use: fmpy (validate + FMU2Slave), the FMU
 # manipulation toolbox (`fmutool -check`), libcosimpy (the libcosim master), matplotlib (the
 # example's plot) and hyperqueue (its embedded server and worker run the sweep's HyperQueue
-# recipe in tests/cluster.rs). Re-running it only installs what is missing or pinned differently.
+# recipe in tests/cluster.rs) and iceoryx2 (the Python binding the IPC examples and
+# python/amsim_ipc.py use to join an `amsim run`, tests/ipc_open.rs). Re-running it only
+# installs what is missing or pinned differently.
 set -euo pipefail
 
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -16,6 +18,7 @@ pins=(
   "libcosimpy==0.0.6"
   "matplotlib==3.10.9"
   "hyperqueue==0.27.0"
+  "iceoryx2==0.10.0"
 )
 
 if [ ! -x "$venv/bin/python" ]; then

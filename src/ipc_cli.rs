@@ -77,10 +77,37 @@ pub struct RunCmd {
     /// Run the nodes under SCHED_FIFO at this priority (1–99) where permitted.
     #[arg(long, value_parser = clap::value_parser!(i32).range(1..=99))]
     pub fifo: Option<i32>,
+    /// Run in the named iceoryx2 domain NAME (prefix `amsim-NAME_`, root
+    /// `$TMPDIR/amsim-iceoryx2/amsim-NAME/`) so that outside processes can join; default: a
+    /// unique domain. The domain is printed on stderr and written to OUT/domain.json before go.
+    #[arg(long, value_name = "NAME")]
+    pub domain: Option<String>,
+    /// Let an outside process play this role (docs/ipc-protocol.md): amsim starts only the
+    /// other nodes and waits for it to join.
+    #[arg(long, value_enum, value_name = "ROLE")]
+    pub external: Option<ExternalArg>,
+    /// How long the external process (and the taps of --wait-for-taps) get to join, s.
+    #[arg(long, default_value_t = 30.0)]
+    pub join_timeout_s: f64,
+    /// Do not start before N subscribers are attached to `amsim/telemetry` (in lockstep a tap
+    /// that keeps up then sees every row).
+    #[arg(long, default_value_t = 0, value_name = "N")]
+    pub wait_for_taps: usize,
     /// Do not run: turn the plant log that a killed `amsim run` left in DIR/.amsim-run-*/
     /// into the CSV and run.json it would have written (marked recovered), then remove it.
     #[arg(long, value_name = "DIR")]
     pub recover: Option<PathBuf>,
+}
+
+/// A role an outside process may play (CLI form).
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum ExternalArg {
+    /// The plant: publishes measurements, takes commands, logs nothing (amsim's CSV is empty).
+    Plant,
+    /// The observer: publishes the estimates.
+    Observer,
+    /// The controller: publishes the commands.
+    Controller,
 }
 
 /// `amsim node <role>`.
@@ -203,6 +230,13 @@ pub fn run(cmd: &RunCmd) -> Result<ExitCode> {
         fifo: cmd.fifo,
     };
     std::fs::create_dir_all(&cmd.out).with_context(|| format!("creating {}", cmd.out.display()))?;
+    if !(cmd.join_timeout_s > 0.0 && cmd.join_timeout_s <= 3600.0) {
+        bail!("--join-timeout-s must be within (0, 3600]");
+    }
+    if let Some(name) = &cmd.domain {
+        amsim_ipc::domain::check_name(name)?;
+    }
+    let join_timeout = Duration::from_secs_f64(cmd.join_timeout_s);
     let opts = RunOptions {
         mode,
         controller: cmd.controller,
@@ -216,6 +250,16 @@ pub fn run(cmd: &RunCmd) -> Result<ExitCode> {
         placement,
         exe: std::env::current_exe().context("locating the amsim executable")?,
         handshake_timeout: Duration::from_secs(20),
+        service: amsim_ipc::ServiceOptions {
+            domain: cmd.domain.clone(),
+            external: cmd.external.map(|e| match e {
+                ExternalArg::Plant => Role::Plant,
+                ExternalArg::Observer => Role::Observer,
+                ExternalArg::Controller => Role::Controller,
+            }),
+            join_timeout,
+            wait_for_taps: cmd.wait_for_taps,
+        },
     };
     let csv_path = cmd.out.join(format!("{}.csv", cmd.controller.name()));
     let json_path = cmd.out.join("run.json");

@@ -1,6 +1,13 @@
 //! One iceoryx2 domain per run: its own `config.global.prefix` and root directory, so that
 //! parallel runs and tests never see each other, and removal of everything a run leaves in
 //! `/dev/shm` and under its root.
+//!
+//! A domain is either unique (`amsim<pid>x<nonce>_`, the default: the owner's pid is in the
+//! prefix) or named (`amsim run --domain NAME`: prefix `amsim-NAME_`, root
+//! `$TMPDIR/amsim-iceoryx2/amsim-NAME/`, so that outside processes can find it). A named
+//! domain is claimed with an owner file `$TMPDIR/amsim-iceoryx2/amsim-NAME.owner` holding the
+//! orchestrator's pid: a second run asking for a live domain is refused
+//! ([`IpcError::DomainInUse`]); a dead owner's files are removed ([`remove_stale_domains`]).
 
 use crate::error::{IpcError, Result};
 use iceoryx2::config::Config;
@@ -11,6 +18,12 @@ use std::sync::atomic::{AtomicU64, Ordering};
 
 /// Start of every amsim prefix; followed by the orchestrator's pid.
 pub const PREFIX_STEM: &str = "amsim";
+/// Start of the prefix of a named domain: `amsim-NAME_`.
+pub const NAMED_STEM: &str = "amsim-";
+/// Longest domain name.
+pub const MAX_NAME_LEN: usize = 32;
+/// Extension of a named domain's owner file.
+const OWNER_EXT: &str = "owner";
 
 /// Directory of the shared-memory files.
 pub const SHM_DIR: &str = "/dev/shm";
@@ -23,6 +36,61 @@ pub struct Domain {
     pub prefix: String,
     /// `config.global.root_path` (a directory of its own; removed at the end).
     pub root: PathBuf,
+    /// The name of a named domain (`--domain NAME`), `None` for a unique one.
+    #[serde(default)]
+    pub name: Option<String>,
+}
+
+/// The directory under which every amsim domain has its root (`$TMPDIR/amsim-iceoryx2`).
+pub fn roots_dir() -> PathBuf {
+    std::env::temp_dir().join("amsim-iceoryx2")
+}
+
+/// Check a domain name: 1 to [`MAX_NAME_LEN`] characters of `A-Z a-z 0-9 -`.
+pub fn check_name(name: &str) -> Result<()> {
+    let ok = !name.is_empty()
+        && name.len() <= MAX_NAME_LEN
+        && name.bytes().all(|b| b.is_ascii_alphanumeric() || b == b'-');
+    if ok {
+        Ok(())
+    } else {
+        Err(IpcError::Spec(format!(
+            "--domain `{name}`: a domain name is 1 to {MAX_NAME_LEN} characters of A-Z, a-z, \
+             0-9 and `-`"
+        )))
+    }
+}
+
+/// The claim of a named domain: its owner file, removed on drop.
+#[derive(Debug)]
+pub struct DomainClaim {
+    path: PathBuf,
+    info: PathBuf,
+}
+
+impl DomainClaim {
+    /// The owner file.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+}
+
+impl Drop for DomainClaim {
+    fn drop(&mut self) {
+        // Only our own claim: a later owner's file names another pid.
+        if read_owner(&self.path).is_some_and(|(pid, _)| pid == std::process::id()) {
+            let _ = std::fs::remove_file(&self.info);
+            let _ = std::fs::remove_file(&self.path);
+        }
+    }
+}
+
+/// The pid and output directory in an owner file.
+fn read_owner(path: &Path) -> Option<(u32, String)> {
+    let text = std::fs::read_to_string(path).ok()?;
+    let mut lines = text.lines();
+    let pid = lines.next()?.trim().parse().ok()?;
+    Some((pid, lines.next().unwrap_or("?").to_string()))
 }
 
 impl Domain {
@@ -39,10 +107,89 @@ impl Domain {
             std::process::id(),
             nanos & 0x00ff_ffff
         );
-        let root = std::env::temp_dir()
-            .join("amsim-iceoryx2")
-            .join(prefix.trim_end_matches('_'));
-        Self { prefix, root }
+        let root = roots_dir().join(prefix.trim_end_matches('_'));
+        Self {
+            prefix,
+            root,
+            name: None,
+        }
+    }
+
+    /// The named domain `name`: prefix `amsim-NAME_`, root `$TMPDIR/amsim-iceoryx2/amsim-NAME`.
+    pub fn named(name: &str) -> Result<Self> {
+        check_name(name)?;
+        let stem = format!("{NAMED_STEM}{name}");
+        Ok(Self {
+            prefix: format!("{stem}_"),
+            root: roots_dir().join(&stem),
+            name: Some(name.to_string()),
+        })
+    }
+
+    /// Where a named domain's `domain.json` is also published while the run lives
+    /// (`$TMPDIR/amsim-iceoryx2/amsim-NAME.json`, so that a process that knows only the name
+    /// finds it), `None` for a unique one.
+    pub fn info_file(&self) -> Option<PathBuf> {
+        self.name
+            .as_ref()
+            .map(|_| roots_dir().join(format!("{}.json", self.prefix.trim_end_matches('_'))))
+    }
+
+    /// The owner file of a named domain (`None` for a unique one).
+    pub fn owner_file(&self) -> Option<PathBuf> {
+        self.name
+            .as_ref()
+            .map(|_| roots_dir().join(format!("{}.{OWNER_EXT}", self.prefix.trim_end_matches('_'))))
+    }
+
+    /// Claim a named domain for this process (a unique one needs no claim: `Ok(None)`). A
+    /// live owner makes this [`IpcError::DomainInUse`]; a dead owner's files are removed first.
+    /// `out_dir` is recorded for the refusal message of a second run.
+    pub fn claim(&self, out_dir: &Path) -> Result<Option<DomainClaim>> {
+        let (Some(name), Some(path)) = (&self.name, self.owner_file()) else {
+            return Ok(None);
+        };
+        let dir = roots_dir();
+        create_private_dir(&dir)?;
+        for _ in 0..3 {
+            use std::io::Write;
+            use std::os::unix::fs::OpenOptionsExt;
+            match std::fs::OpenOptions::new()
+                .write(true)
+                .create_new(true)
+                .mode(0o600)
+                .open(&path)
+            {
+                Ok(mut f) => {
+                    writeln!(f, "{}\n{}", std::process::id(), out_dir.display())
+                        .map_err(|e| IpcError::io(format!("writing {}", path.display()), e))?;
+                    let info = self.info_file().unwrap_or_default();
+                    let _ = std::fs::remove_file(&info); // a dead owner's
+                    return Ok(Some(DomainClaim { path, info }));
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                    match read_owner(&path) {
+                        Some((pid, out)) if alive(pid) => {
+                            return Err(IpcError::DomainInUse {
+                                name: name.clone(),
+                                pid,
+                                out,
+                            })
+                        }
+                        _ => {
+                            // A dead owner (or a torn file): its domain is stale.
+                            self.remove_resources();
+                            let _ = std::fs::remove_file(&path);
+                        }
+                    }
+                }
+                Err(e) => return Err(IpcError::io(format!("creating {}", path.display()), e)),
+            }
+        }
+        Err(IpcError::Spec(format!(
+            "could not claim domain `{name}` ({} keeps changing)",
+            path.display()
+        )))
     }
 
     /// The iceoryx2 configuration of this domain (defaults otherwise; no config file is read).
@@ -136,7 +283,7 @@ pub fn remove_stale_domains() -> usize {
             }
         }
     }
-    let roots = std::env::temp_dir().join("amsim-iceoryx2");
+    let roots = roots_dir();
     for e in std::fs::read_dir(&roots).into_iter().flatten().flatten() {
         let name = e.file_name().to_string_lossy().into_owned();
         if let Some(pid) = owner_of(&name) {
@@ -144,8 +291,33 @@ pub fn remove_stale_domains() -> usize {
                 removed += 1;
             }
         }
+        // A named domain whose owner died: its files, root and owner file.
+        let named = name
+            .strip_suffix(&format!(".{OWNER_EXT}"))
+            .and_then(|stem| stem.strip_prefix(NAMED_STEM));
+        if let Some(domain) = named.and_then(|n| Domain::named(n).ok()) {
+            if read_owner(&e.path()).is_none_or(|(pid, _)| !alive(pid)) {
+                removed += domain.remove_resources();
+                if let Some(info) = domain.info_file() {
+                    let _ = std::fs::remove_file(info);
+                }
+                if std::fs::remove_file(e.path()).is_ok() {
+                    removed += 1;
+                }
+            }
+        }
     }
     removed
+}
+
+/// Create `dir` (and its parents) with owner-only permissions for the last component.
+pub fn create_private_dir(dir: &Path) -> Result<()> {
+    use std::os::unix::fs::DirBuilderExt;
+    std::fs::DirBuilder::new()
+        .recursive(true)
+        .mode(0o700)
+        .create(dir)
+        .map_err(|e| IpcError::io(format!("creating {}", dir.display()), e))
 }
 
 fn files_with_prefix(dir: &Path, prefix: &str) -> Vec<PathBuf> {
@@ -182,5 +354,45 @@ mod tests {
         assert!(a.config().is_ok());
         assert_eq!(owner_of("iox2_abc"), None);
         assert_eq!(owner_of("amsim12x3_foo"), Some(12));
+    }
+
+    #[test]
+    fn named_domains_have_a_fixed_prefix_and_refuse_bad_names() {
+        let d = Domain::named("demo-1").unwrap();
+        assert_eq!(d.prefix, "amsim-demo-1_");
+        assert_eq!(d.root, roots_dir().join("amsim-demo-1"));
+        assert_eq!(d.owner_pid(), None, "no pid in a named prefix");
+        assert!(d.config().is_ok());
+        for bad in ["", "a_b", "a/b", "dé", &"x".repeat(MAX_NAME_LEN + 1)] {
+            assert!(Domain::named(bad).is_err(), "{bad:?}");
+        }
+    }
+
+    #[test]
+    fn a_live_claim_refuses_a_second_one_and_a_dead_one_is_taken_over() {
+        let name = format!("claimtest{}", std::process::id());
+        let d = Domain::named(&name).unwrap();
+        let out = Path::new("/some/out");
+        let claim = d.claim(out).unwrap().expect("a named domain is claimed");
+        let e = d.claim(out).unwrap_err();
+        assert!(
+            matches!(&e, IpcError::DomainInUse { pid, .. } if *pid == std::process::id()),
+            "{e}"
+        );
+        assert!(
+            e.to_string().contains(&name) && e.to_string().contains("/some/out"),
+            "{e}"
+        );
+        drop(claim);
+        let path = d.owner_file().unwrap();
+        assert!(!path.exists());
+        // A dead owner (pid above pid_max) is taken over, its files removed.
+        std::fs::write(&path, "2147483647\n/old\n").unwrap();
+        let shm = Path::new(SHM_DIR).join(format!("{}stale", d.prefix));
+        std::fs::write(&shm, b"x").unwrap();
+        let claim = d.claim(out).unwrap().unwrap();
+        assert!(!shm.exists(), "the dead owner's file was removed");
+        drop(claim);
+        assert!(!path.exists());
     }
 }

@@ -61,6 +61,47 @@ pub enum IpcError {
         /// Samples completed before the silence.
         after: u64,
     },
+    /// A message broke the protocol (wrong layout version, or in lockstep a sample index that
+    /// is not the one under way): the receiving node stops rather than misread it.
+    #[error("{role}: rejected a message from the {from}: {what}")]
+    Protocol {
+        /// The node that received it.
+        role: Role,
+        /// The node that sent it (to blame).
+        from: Role,
+        /// What is wrong.
+        what: String,
+    },
+    /// A named domain is already in use by a live `amsim run`.
+    #[error("domain `{name}` is in use by amsim run pid {pid} (output directory {out}); stop it or choose another --domain")]
+    DomainInUse {
+        /// The domain name.
+        name: String,
+        /// The running orchestrator.
+        pid: u32,
+        /// Its output directory (where its domain.json is).
+        out: String,
+    },
+    /// The external process of a role did not join in time, or joined wrongly.
+    #[error("external {role}: {why}")]
+    External {
+        /// The external role.
+        role: Role,
+        /// What happened.
+        why: String,
+    },
+    /// Fewer telemetry taps than asked for attached in time.
+    #[error(
+        "--wait-for-taps {wanted}: {got} tap(s) attached to amsim/telemetry within {timeout_ms} ms"
+    )]
+    Taps {
+        /// Taps asked for.
+        wanted: usize,
+        /// Taps attached.
+        got: usize,
+        /// How long the orchestrator waited, ms.
+        timeout_ms: u64,
+    },
     /// Orchestrator side of the handshake: a node did not report ready in time.
     #[error("handshake: node `{role}` not ready after {timeout_ms} ms")]
     Handshake {

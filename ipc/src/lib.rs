@@ -37,6 +37,6 @@ pub mod spec;
 pub mod stats;
 
 pub use error::{IpcError, Result};
-pub use orchestrator::{run, Run, RunOptions, RunOutcome, RunReport};
+pub use orchestrator::{run, Run, RunOptions, RunOutcome, RunReport, ServiceOptions};
 pub use role::Role;
 pub use spec::{Mode, Placement, Timing};

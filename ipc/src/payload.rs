@@ -4,11 +4,22 @@
 //! timestamps (ns, `CLOCK_MONOTONIC`, comparable across processes) that feed the latency
 //! statistics and never the simulation. Each type has an explicit `type_name` so that two
 //! binaries built from different crate paths agree on it.
+//!
+//! Every payload starts with a `u32` layout version, [`LAYOUT_VERSION`]: a reader refuses a
+//! message of another version (a reordered or retyped field that keeps the size would
+//! otherwise be misread silently). The published contract — `ipc/include/amsim_ipc.h`,
+//! `python/amsim_ipc.py` and docs/ipc-protocol.md — mirrors these types field for field
+//! (`ipc/tests/contract.rs` checks sizes, alignments, offsets and type names).
 
 use amsim_controller::closed_loop::ControllerOutput;
+use amsim_controller::sample::{Sample, NUM_COLUMNS};
 use amsim_controller::signals::{Command, Estimates, LawDiagnostics, Measurement, ReferenceSample};
 use amsim_plant::State;
 use iceoryx2::prelude::ZeroCopySend;
+
+/// The layout version of every payload (its first field). Bump it whenever a field of any
+/// payload moves, changes type or meaning.
+pub const LAYOUT_VERSION: u32 = 1;
 
 /// A command in wire form: `[U1..U4]` and the virtual inputs.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
@@ -44,6 +55,10 @@ impl From<WireCommand> for Command {
 #[repr(C)]
 #[type_name("amsim::MeasurementMsg")]
 pub struct MeasurementMsg {
+    /// [`LAYOUT_VERSION`].
+    pub layout: u32,
+    /// Padding (always 0).
+    pub _pad: u32,
     /// Sample index.
     pub k: u64,
     /// Sample time t_k = k·h, s.
@@ -75,6 +90,10 @@ impl MeasurementMsg {
 #[repr(C)]
 #[type_name("amsim::EstimateMsg")]
 pub struct EstimateMsg {
+    /// [`LAYOUT_VERSION`].
+    pub layout: u32,
+    /// Padding (always 0).
+    pub _pad: u32,
     /// Sample index.
     pub k: u64,
     /// Sample time, s.
@@ -107,6 +126,10 @@ impl EstimateMsg {
 #[repr(C)]
 #[type_name("amsim::CommandMsg")]
 pub struct CommandMsg {
+    /// [`LAYOUT_VERSION`].
+    pub layout: u32,
+    /// Padding (always 0).
+    pub _pad0: u32,
     /// Sample index.
     pub k: u64,
     /// Sample time, s.
@@ -142,6 +165,8 @@ impl CommandMsg {
     pub fn new(k: u64, t: f64, out: &ControllerOutput, est: &EstimateMsg) -> Self {
         let r = &out.reference;
         Self {
+            layout: LAYOUT_VERSION,
+            _pad0: 0,
             k,
             t,
             command: out.command.into(),
@@ -188,10 +213,10 @@ impl CommandMsg {
 #[repr(C)]
 #[type_name("amsim::ControlMsg")]
 pub struct ControlMsg {
+    /// [`LAYOUT_VERSION`] (0 before the orchestrator first wrote the board).
+    pub layout: u32,
     /// [`Phase::Starting`], [`Phase::Running`] (go) or [`Phase::Stopping`] (stop now).
     pub phase: u32,
-    /// Padding (always 0).
-    pub _pad: u32,
     /// Realtime mode: the monotonic time of sample 0, ns (0 in lockstep).
     pub t0_ns: u64,
 }
@@ -201,10 +226,10 @@ pub struct ControlMsg {
 #[repr(C)]
 #[type_name("amsim::StatusMsg")]
 pub struct StatusMsg {
+    /// [`LAYOUT_VERSION`] (0 before the node first wrote the board).
+    pub layout: u32,
     /// The node's [`Phase`].
     pub phase: u32,
-    /// Padding (always 0).
-    pub _pad: u32,
     /// Samples the node has completed (its last sample index + 1).
     pub done: u64,
     /// Process id of the node.
@@ -213,6 +238,45 @@ pub struct StatusMsg {
     pub cpu: i32,
     /// SCHED_FIFO priority obtained, 0 if none.
     pub fifo: i32,
+}
+
+/// Plant → anyone (`amsim/telemetry`): one whole row of the run's CSV, in `COLUMNS` order
+/// (MODEL.md §9), published as the plant logs it.
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("amsim::TelemetryMsg")]
+pub struct TelemetryMsg {
+    /// [`LAYOUT_VERSION`].
+    pub layout: u32,
+    /// Number of values in `row` ([`NUM_COLUMNS`]).
+    pub columns: u32,
+    /// Sample index.
+    pub k: u64,
+    /// The row's values, in CSV column order.
+    pub row: [f64; NUM_COLUMNS],
+}
+
+impl TelemetryMsg {
+    /// The telemetry message of row `k`.
+    pub fn new(k: u64, row: &Sample) -> Self {
+        Self {
+            layout: LAYOUT_VERSION,
+            columns: NUM_COLUMNS as u32,
+            k,
+            row: row.values(),
+        }
+    }
+}
+
+impl Default for TelemetryMsg {
+    fn default() -> Self {
+        Self {
+            layout: LAYOUT_VERSION,
+            columns: NUM_COLUMNS as u32,
+            k: 0,
+            row: [0.0; NUM_COLUMNS],
+        }
+    }
 }
 
 /// Life-cycle phases of the control and status blackboards.
@@ -244,6 +308,18 @@ impl Phase {
             4 => Self::Done,
             _ => Self::Failed,
         }
+    }
+}
+
+/// The check every reader makes on a payload's first field: `Ok` if `layout` is
+/// [`LAYOUT_VERSION`], otherwise the reason, naming `what` was read.
+pub fn check_layout(what: &str, layout: u32) -> std::result::Result<(), String> {
+    if layout == LAYOUT_VERSION {
+        Ok(())
+    } else {
+        Err(format!(
+            "{what} has layout version {layout}, this amsim speaks {LAYOUT_VERSION}"
+        ))
     }
 }
 

@@ -8,14 +8,22 @@
 //! | `amsim/<service>/wake`      | event      | its writer + orchestrator | its consumer |
 //! | `amsim/control`             | blackboard | orchestrator | all nodes               |
 //! | `amsim/status/<role>`       | blackboard | that node    | orchestrator            |
+//! | `amsim/telemetry`           | pub/sub    | plant        | anyone (taps)           |
 //!
 //! A publisher wakes nobody, so every pub/sub service is paired with an event service: the
 //! writer sends, then notifies [`DATA`]. The orchestrator also notifies [`CONTROL`] on each
 //! consumer's wake service after changing the control blackboard, so every node blocks on
 //! exactly one listener. Blackboards hold "latest state": the orchestrator's go / stop and each
 //! node's phase and progress (which the orchestrator reads to say at which sample a node died).
+//!
+//! `amsim/telemetry` is for outside readers only (no wake service: taps poll), so a tap never
+//! sits on the loop's services. It has a history and room for several subscribers; in
+//! lockstep it does not overflow — the plant waits (bounded by [`TAP_STALL`]) for a tap whose
+//! buffer is full, so a tap that keeps up sees every row — and in realtime the oldest rows
+//! are dropped instead, so a slow tap never delays the loop.
 
 use crate::error::{IpcError, Result};
+use crate::payload::TelemetryMsg;
 use crate::role::Role;
 use iceoryx2::node::Node;
 use iceoryx2::port::listener::Listener;
@@ -24,6 +32,8 @@ use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::reader::EntryHandle;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::port::writer::EntryHandleMut;
+use iceoryx2::port::{BackpressureAction, BackpressureInfo};
+use iceoryx2::prelude::BackpressureStrategy;
 use iceoryx2::prelude::ZeroCopySend;
 use iceoryx2::prelude::{ipc, EventId, NodeBuilder, NodeName, ServiceName, SignalHandlingMode};
 use iceoryx2::service::port_factory::{blackboard, event, publish_subscribe};
@@ -36,8 +46,8 @@ pub type Svc = ipc::Service;
 pub const DATA: EventId = EventId::new(0);
 /// Event id: the control blackboard changed.
 pub const CONTROL: EventId = EventId::new(1);
-/// Largest event id in use.
-const EVENT_ID_MAX: usize = 3;
+/// Largest event id a wake service accepts.
+pub const EVENT_ID_MAX: usize = 3;
 /// Subscriber buffer (samples a slow reader may fall behind before the oldest is dropped).
 pub const BUFFER: usize = 8;
 
@@ -49,6 +59,25 @@ pub const ESTIMATE: &str = "amsim/estimate";
 pub const COMMAND: &str = "amsim/command";
 /// The control blackboard.
 pub const CONTROL_BOARD: &str = "amsim/control";
+/// The telemetry service (whole CSV rows, for taps).
+pub const TELEMETRY: &str = "amsim/telemetry";
+/// Telemetry rows kept for a tap that attaches late.
+pub const TELEMETRY_HISTORY: usize = 256;
+/// Telemetry rows a tap may fall behind (lockstep: before the plant waits for it).
+pub const TELEMETRY_BUFFER: usize = 1024;
+/// Taps that may attach at once.
+pub const TELEMETRY_MAX_SUBSCRIBERS: usize = 4;
+/// Lockstep: how long the plant waits for a tap whose buffer is full before it drops the row
+/// for that tap (counted in the plant report).
+pub const TAP_STALL: std::time::Duration = std::time::Duration::from_secs(1);
+/// Publishers per loop service (one writer each).
+pub const MAX_PUBLISHERS: usize = 1;
+/// Subscribers per loop service.
+pub const MAX_SUBSCRIBERS: usize = 4;
+/// Notifiers and listeners per wake service.
+pub const MAX_EVENT_PORTS: usize = 4;
+/// Readers per blackboard.
+pub const MAX_READERS: usize = 4;
 
 /// Key of the single entry of each blackboard.
 pub const KEY: u64 = 0;
@@ -102,8 +131,8 @@ pub fn pubsub<T: Debug + ZeroCopySend + Copy + 'static>(
         .history_size(0)
         .subscriber_max_buffer_size(BUFFER)
         .enable_safe_overflow(true)
-        .max_publishers(1)
-        .max_subscribers(4)
+        .max_publishers(MAX_PUBLISHERS)
+        .max_subscribers(MAX_SUBSCRIBERS)
         .open_or_create()
         .map_err(|e| IpcError::ice(format!("opening service {name}"), e))
 }
@@ -113,8 +142,8 @@ pub fn event(node: &Node<Svc>, name: &str) -> Result<event::PortFactory<Svc>> {
     node.service_builder(&service_name(name)?)
         .event()
         .event_id_max_value(EVENT_ID_MAX)
-        .max_notifiers(4)
-        .max_listeners(4)
+        .max_notifiers(MAX_EVENT_PORTS)
+        .max_listeners(MAX_EVENT_PORTS)
         .open_or_create()
         .map_err(|e| IpcError::ice(format!("opening event service {name}"), e))
 }
@@ -126,10 +155,90 @@ pub fn create_board<T: ZeroCopySend + Copy + Default + Debug + 'static>(
 ) -> Result<blackboard::PortFactory<Svc, u64>> {
     node.service_builder(&service_name(name)?)
         .blackboard_creator::<u64>()
-        .max_readers(4)
+        .max_readers(MAX_READERS)
         .add_with_default::<T>(KEY)
         .create()
         .map_err(|e| IpcError::ice(format!("creating blackboard {name}"), e))
+}
+
+/// Create the telemetry service (the orchestrator does, before the nodes start): lockstep
+/// never overflows (the plant waits for a full tap, [`TAP_STALL`]), realtime drops the oldest.
+pub fn create_telemetry(
+    node: &Node<Svc>,
+    lockstep: bool,
+) -> Result<publish_subscribe::PortFactory<Svc, TelemetryMsg, ()>> {
+    node.service_builder(&service_name(TELEMETRY)?)
+        .publish_subscribe::<TelemetryMsg>()
+        .history_size(TELEMETRY_HISTORY)
+        .subscriber_max_buffer_size(TELEMETRY_BUFFER)
+        .enable_safe_overflow(!lockstep)
+        .max_publishers(MAX_PUBLISHERS)
+        .max_subscribers(TELEMETRY_MAX_SUBSCRIBERS)
+        .create()
+        .map_err(|e| IpcError::ice(format!("creating service {TELEMETRY}"), e))
+}
+
+/// The plant's publisher of telemetry rows. In lockstep a full tap is waited for up to
+/// [`TAP_STALL`], then that row is dropped for it and counted.
+pub struct TelemetryOutlet {
+    publisher: Publisher<Svc, TelemetryMsg, ()>,
+    dropped: std::sync::Arc<std::sync::atomic::AtomicU64>,
+    _service: publish_subscribe::PortFactory<Svc, TelemetryMsg, ()>,
+}
+
+impl TelemetryOutlet {
+    /// Open the telemetry service (created by the orchestrator) and its publisher.
+    pub fn open(node: &Node<Svc>) -> Result<Self> {
+        let ps = node
+            .service_builder(&service_name(TELEMETRY)?)
+            .publish_subscribe::<TelemetryMsg>()
+            .open()
+            .map_err(|e| IpcError::ice(format!("opening service {TELEMETRY}"), e))?;
+        let dropped = std::sync::Arc::new(std::sync::atomic::AtomicU64::new(0));
+        let counter = dropped.clone();
+        // Taps that once stalled for TAP_STALL: from then on they are not waited for.
+        let stalled = std::sync::Mutex::new(Vec::<u128>::new());
+        let publisher = ps
+            .publisher_builder()
+            .backpressure_strategy(BackpressureStrategy::RetryUntilDelivered)
+            .set_backpressure_handler(move |info: &BackpressureInfo| {
+                let mut stalled = stalled.lock().unwrap_or_else(|e| e.into_inner());
+                let known = stalled.contains(&info.receiver_port_id);
+                if !known && info.elapsed_time < TAP_STALL {
+                    std::thread::yield_now();
+                    return BackpressureAction::Retry;
+                }
+                if !known {
+                    tracing::warn!(
+                        "a telemetry tap stalled for {TAP_STALL:?}: no longer waited for"
+                    );
+                    stalled.push(info.receiver_port_id);
+                }
+                counter.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                BackpressureAction::DiscardData
+            })
+            .create()
+            .map_err(|e| IpcError::ice(format!("publisher of {TELEMETRY}"), e))?;
+        Ok(Self {
+            publisher,
+            dropped,
+            _service: ps,
+        })
+    }
+
+    /// Publish one row.
+    #[inline]
+    pub fn send(&self, msg: TelemetryMsg) -> Result<()> {
+        self.publisher
+            .send_copy(msg)
+            .map(|_| ())
+            .map_err(|e| IpcError::ice(format!("sending on {TELEMETRY}"), e))
+    }
+
+    /// Rows dropped for a tap that stalled longer than [`TAP_STALL`].
+    pub fn dropped(&self) -> u64 {
+        self.dropped.load(std::sync::atomic::Ordering::Relaxed)
+    }
 }
 
 /// Open the blackboard `name` (created by the orchestrator).

@@ -2,7 +2,7 @@
 //! the one listener it blocks on — and the node side of the handshake.
 
 use crate::error::{IpcError, Result};
-use crate::payload::{ControlMsg, Phase, StatusMsg};
+use crate::payload::{ControlMsg, Phase, StatusMsg, LAYOUT_VERSION};
 use crate::role::Role;
 use crate::sched;
 use crate::services::{self, Inbox, Svc, CONTROL_BOARD};
@@ -58,6 +58,7 @@ impl Context {
             services::board_writer::<StatusMsg>(&status_board, &services::status_name(role))?;
         let inbox = Inbox::open(&node, services::input_of(role))?;
         let current = StatusMsg {
+            layout: LAYOUT_VERSION,
             phase: Phase::Starting as u32,
             pid: u64::from(std::process::id()),
             cpu: applied.cpu.map_or(-1, |c| c as i32),

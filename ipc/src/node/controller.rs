@@ -9,7 +9,7 @@ use super::context::Context;
 use super::event_loop::{Flow, Node};
 use crate::clock::now_ns;
 use crate::error::{IpcError, Result};
-use crate::payload::{CommandMsg, EstimateMsg, MeasurementMsg};
+use crate::payload::{check_layout, CommandMsg, EstimateMsg, MeasurementMsg};
 use crate::role::Role;
 use crate::services::{Intake, Outlet, COMMAND, ESTIMATE, MEASUREMENT};
 use crate::spec::Mode;
@@ -67,6 +67,11 @@ impl Node for ControllerNode {
             self.drain()?;
             if self.pending.is_empty() {
                 while let Some(e) = self.est_in.take()? {
+                    check_layout("the estimate", e.layout).map_err(|what| IpcError::Protocol {
+                        role: Role::Controller,
+                        from: Role::Observer,
+                        what,
+                    })?;
                     self.pending.push_back(e);
                 }
                 if !self.lockstep && self.pending.len() > 1 {
@@ -109,6 +114,11 @@ impl ControllerNode {
     /// Move the arrived measurements into the ring.
     fn drain(&mut self) -> Result<()> {
         while let Some(m) = self.meas_in.take()? {
+            check_layout("the measurement", m.layout).map_err(|what| IpcError::Protocol {
+                role: Role::Controller,
+                from: Role::Plant,
+                what,
+            })?;
             self.ring[(m.k % RING as u64) as usize] = Some(m);
         }
         Ok(())

@@ -13,6 +13,24 @@ use std::path::{Path, PathBuf};
 /// cause, of a failure elsewhere).
 pub const EXIT_WATCHDOG: u8 = 4;
 
+/// Exit status of a node that rejected a message from the plant; the observer's and the
+/// controller's are this plus one and plus two ([`protocol_exit`]): the status names the
+/// sender to blame.
+pub const EXIT_PROTOCOL_BASE: u8 = 5;
+
+/// The exit status of a node that rejected a message from `from`.
+pub fn protocol_exit(from: Role) -> u8 {
+    EXIT_PROTOCOL_BASE + from.index() as u8
+}
+
+/// The sender a node's exit `code` blames, if it is a protocol exit.
+pub fn protocol_culprit(code: i32) -> Option<Role> {
+    let i = code.checked_sub(i32::from(EXIT_PROTOCOL_BASE))?;
+    usize::try_from(i)
+        .ok()
+        .and_then(|i| Role::ALL.get(i).copied())
+}
+
 /// Run the node `role` of the run described at `spec_path` to completion.
 pub fn run(role: Role, spec_path: &Path) -> Result<()> {
     match role {
@@ -23,8 +41,8 @@ pub fn run(role: Role, spec_path: &Path) -> Result<()> {
 }
 
 /// Run a node as a process's main function: the exit status to end the process with —
-/// 0 when done (or stopped on request), [`EXIT_WATCHDOG`] when its watchdog fired, 1 on any
-/// other failure (printed to stderr).
+/// 0 when done (or stopped on request), [`EXIT_WATCHDOG`] when its watchdog fired,
+/// [`protocol_exit`] when it rejected a message, 1 on any other failure (printed to stderr).
 pub fn main_exit_code(role: Role, spec_path: &Path) -> u8 {
     match run(role, spec_path) {
         Ok(()) => 0,
@@ -35,6 +53,10 @@ pub fn main_exit_code(role: Role, spec_path: &Path) -> u8 {
         Err(e @ IpcError::Watchdog { .. }) => {
             eprintln!("error: {e}");
             EXIT_WATCHDOG
+        }
+        Err(e @ IpcError::Protocol { from, .. }) => {
+            eprintln!("error: {e}");
+            protocol_exit(from)
         }
         Err(e) => {
             eprintln!("error: {role} node: {e}");

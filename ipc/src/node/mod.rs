@@ -17,6 +17,9 @@ pub mod plant;
 pub mod plant_report;
 
 pub use context::Context;
-pub use entry::{main_exit_code, parse_args, run, EXIT_WATCHDOG};
+pub use entry::{
+    main_exit_code, parse_args, protocol_culprit, protocol_exit, run, EXIT_PROTOCOL_BASE,
+    EXIT_WATCHDOG,
+};
 pub use event_loop::{serve, Event, Flow, Node};
 pub use plant_report::{Latencies, PlantReport};

@@ -4,8 +4,8 @@
 use super::context::Context;
 use super::event_loop::{Flow, Node};
 use crate::clock::now_ns;
-use crate::error::Result;
-use crate::payload::{EstimateMsg, MeasurementMsg};
+use crate::error::{IpcError, Result};
+use crate::payload::{check_layout, EstimateMsg, MeasurementMsg, LAYOUT_VERSION};
 use crate::role::Role;
 use crate::services::{Intake, Outlet, ESTIMATE, MEASUREMENT};
 use amsim_controller::observer::Observer;
@@ -35,7 +35,15 @@ impl Node for ObserverNode {
     }
 
     fn poll(&mut self) -> Result<Option<MeasurementMsg>> {
-        self.intake.take()
+        let m = self.intake.take()?;
+        if let Some(m) = &m {
+            check_layout("the measurement", m.layout).map_err(|what| IpcError::Protocol {
+                role: Role::Observer,
+                from: Role::Plant,
+                what,
+            })?;
+        }
+        Ok(m)
     }
 
     fn on_input(&mut self, m: MeasurementMsg) -> Result<Flow> {
@@ -43,6 +51,8 @@ impl Node for ObserverNode {
         // The one call into the controller crate per sample.
         let est = self.observer.update(&m.measurement(), &m.applied.into());
         self.outlet.send(EstimateMsg {
+            layout: LAYOUT_VERSION,
+            _pad: 0,
             k: m.k,
             t: m.t,
             d_m: est.d_m,

@@ -10,9 +10,11 @@ use super::plant_report::{Hists, PlantReport};
 use crate::clock::{self, now_ns};
 use crate::error::{IpcError, Result};
 use crate::log::AsyncLog;
-use crate::payload::{CommandMsg, MeasurementMsg, WireCommand};
+use crate::payload::{
+    check_layout, CommandMsg, MeasurementMsg, TelemetryMsg, WireCommand, LAYOUT_VERSION,
+};
 use crate::role::Role;
-use crate::services::{Intake, Outlet, COMMAND, MEASUREMENT};
+use crate::services::{Intake, Outlet, TelemetryOutlet, COMMAND, MEASUREMENT};
 use crate::spec::{Mode, Timing};
 use amsim_controller::closed_loop::{assemble_sample, ControllerOutput, PlantStack};
 use amsim_controller::Divergence;
@@ -28,6 +30,7 @@ const LISTED_MISSES: usize = 50;
 pub struct PlantNode {
     outlet: Outlet<MeasurementMsg>,
     intake: Intake<CommandMsg>,
+    telemetry: TelemetryOutlet,
     log: AsyncLog,
     plant: PlantStack,
     intervals: u64,
@@ -56,12 +59,14 @@ impl Node for PlantNode {
     fn open(ctx: &Context) -> Result<Self> {
         let outlet = Outlet::<MeasurementMsg>::open(&ctx.node, MEASUREMENT)?;
         let intake = Intake::<CommandMsg>::open(&ctx.node, COMMAND)?;
+        let telemetry = TelemetryOutlet::open(&ctx.node)?;
         let log = AsyncLog::create(&ctx.spec.log_path)?;
         let plant = PlantStack::from_scenario(&ctx.scenario);
         let intervals = ctx.scenario.intervals();
         Ok(Self {
             outlet,
             intake,
+            telemetry,
             log,
             plant,
             intervals,
@@ -93,13 +98,20 @@ impl Node for PlantNode {
     /// are late and counted).
     fn poll(&mut self) -> Result<Option<CommandMsg>> {
         while let Some(c) = self.intake.take()? {
+            check_layout("the command", c.layout).map_err(|what| reject(what))?;
             if c.k == self.k {
                 self.hists.record(&c, now_ns());
                 return Ok(Some(c));
             }
-            if self.mode == Mode::Realtime {
-                self.report.late_commands += 1;
+            if self.mode == Mode::Lockstep {
+                // Each sample waits for its command: any other index is a broken controller.
+                return Err(reject(format!(
+                    "a command for sample {} while sample {} is under way (lockstep: the \
+                     command must carry the index of the measurement it answers)",
+                    c.k, self.k
+                )));
             }
+            self.report.late_commands += 1;
         }
         Ok(None)
     }
@@ -144,6 +156,7 @@ impl Node for PlantNode {
         report.loop_seconds = elapsed;
         report.samples_per_second = report.rows_logged as f64 / elapsed.max(1e-9);
         report.latency = self.hists.summary();
+        report.telemetry_dropped = self.telemetry.dropped();
         report.divergence = self.divergence.as_ref().map(|d| d.to_string());
         if let Err(e) = &result {
             report.failure = Some(e.to_string());
@@ -172,6 +185,8 @@ impl PlantNode {
         };
         let meas = self.plant.measure(k);
         self.outlet.send(MeasurementMsg {
+            layout: LAYOUT_VERSION,
+            _pad: 0,
             k,
             t: meas.t,
             state: meas.state.0,
@@ -191,12 +206,9 @@ impl PlantNode {
         let (k, out) = (self.k, self.held);
         let meas = self.plant.measure(k);
         let truth = self.plant.truth(k);
-        self.log.push(&assemble_sample(
-            self.plant.plant().params(),
-            &meas,
-            &truth,
-            &out,
-        ));
+        let row = assemble_sample(self.plant.plant().params(), &meas, &truth, &out);
+        self.log.push(&row);
+        self.telemetry.send(TelemetryMsg::new(k, &row))?;
         let step = if k < self.intervals {
             self.plant.advance(k, &out.command)
         } else {
@@ -225,5 +237,14 @@ impl PlantNode {
             .map_err(|e| IpcError::json("serializing the plant report", e))?;
         std::fs::write(path, text)
             .map_err(|e| IpcError::io(format!("writing {}", path.display()), e))
+    }
+}
+
+/// The plant's rejection of a command from the controller.
+fn reject(what: String) -> IpcError {
+    IpcError::Protocol {
+        role: Role::Plant,
+        from: Role::Controller,
+        what,
     }
 }

@@ -43,6 +43,10 @@ pub struct PlantReport {
     pub missed_samples: Vec<u64>,
     /// Realtime: commands that arrived after their deadline (discarded).
     pub late_commands: u64,
+    /// Lockstep: telemetry rows dropped for a tap that stalled longer than
+    /// [`crate::services::TAP_STALL`] (realtime taps may lose rows without a count).
+    #[serde(default)]
+    pub telemetry_dropped: u64,
     /// Wall time from the first to the last sample, s.
     pub loop_seconds: f64,
     /// Samples per second of wall time.

@@ -5,7 +5,7 @@
 
 use super::children::describe;
 use super::report::NodeFailure;
-use crate::node::{PlantReport, EXIT_WATCHDOG};
+use crate::node::{protocol_culprit, PlantReport, EXIT_WATCHDOG};
 use crate::payload::StatusMsg;
 use crate::role::Role;
 use std::process::ExitStatus;
@@ -58,6 +58,17 @@ pub fn judge(
         return None;
     }
     let watchdog = status.code() == Some(i32::from(EXIT_WATCHDOG));
+    if let Some(sender) = status.code().and_then(protocol_culprit) {
+        // The node rejected a message: its sender broke the protocol.
+        return Some(NodeFailure {
+            node: sender,
+            pid: pid(sender),
+            at_sample: at_sample(sender, &statuses[sender.index()]),
+            cause: format!(
+                "sent a message that the {role} rejected (wrong layout version or sample index)"
+            ),
+        });
+    }
     let culprit = if watchdog {
         stalled(statuses.map(|s| s.done))
     } else {
@@ -99,6 +110,7 @@ pub fn plant_ended_early(report: &PlantReport, pid: u32) -> Option<NodeFailure> 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::node::protocol_exit;
     use std::os::unix::process::ExitStatusExt;
 
     fn progress(done: [u64; 3]) -> [StatusMsg; 3] {
@@ -155,6 +167,18 @@ mod tests {
             1000,
         );
         assert!(f.unwrap().cause.contains("stalled"));
+    }
+
+    #[test]
+    fn a_protocol_exit_blames_the_sender() {
+        let s = progress([10, 10, 9]);
+        let st = exited(i32::from(protocol_exit(Role::Controller)));
+        let f = judge(Role::Plant, &st, Stage::Running, &s, pid, 1000).unwrap();
+        assert_eq!((f.node, f.pid, f.at_sample), (Role::Controller, 102, 9));
+        assert!(f.cause.contains("plant rejected"), "{f}");
+        let st = exited(i32::from(protocol_exit(Role::Plant)));
+        let f = judge(Role::Observer, &st, Stage::Running, &s, pid, 1000).unwrap();
+        assert_eq!(f.node, Role::Plant);
     }
 
     #[test]

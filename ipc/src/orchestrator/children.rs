@@ -4,7 +4,7 @@
 
 use super::options::POLL;
 use crate::error::{IpcError, Result};
-use crate::node::EXIT_WATCHDOG;
+use crate::node::{protocol_culprit, EXIT_WATCHDOG};
 use crate::role::Role;
 use std::os::unix::process::{CommandExt, ExitStatusExt};
 use std::path::Path;
@@ -135,6 +135,10 @@ pub fn describe(status: &ExitStatus) -> String {
     match (status.code(), status.signal()) {
         (Some(0), _) => "exited normally".into(),
         (Some(c), _) if c == i32::from(EXIT_WATCHDOG) => "exited: its watchdog fired".into(),
+        (Some(c), _) if protocol_culprit(c).is_some() => format!(
+            "exited: rejected a message from the {}",
+            protocol_culprit(c).map_or("?", |r| r.name())
+        ),
         (Some(c), _) => format!("failed (exit status {c})"),
         (None, Some(s)) => format!("was killed by signal {s} ({})", signal_name(s)),
         _ => "ended".into(),

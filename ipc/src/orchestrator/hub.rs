@@ -4,11 +4,15 @@
 
 use crate::domain::Domain;
 use crate::error::Result;
-use crate::payload::{CommandMsg, ControlMsg, EstimateMsg, MeasurementMsg, Phase, StatusMsg};
+use crate::payload::{
+    CommandMsg, ControlMsg, EstimateMsg, MeasurementMsg, Phase, StatusMsg, TelemetryMsg,
+    LAYOUT_VERSION,
+};
 use crate::role::Role;
 use crate::services::{self, ControlBell, Svc, COMMAND, CONTROL_BOARD, ESTIMATE, MEASUREMENT};
 use iceoryx2::port::reader::EntryHandle;
 use iceoryx2::port::writer::EntryHandleMut;
+use iceoryx2::service::port_factory::PortFactory;
 use iceoryx2::service::port_factory::{blackboard, event, publish_subscribe};
 
 type PubSub<T> = publish_subscribe::PortFactory<Svc, T, ()>;
@@ -24,13 +28,15 @@ pub struct Hub {
         PubSub<EstimateMsg>,
         PubSub<CommandMsg>,
     ),
+    telemetry: PubSub<TelemetryMsg>,
     _events: Vec<event::PortFactory<Svc>>,
     node: iceoryx2::node::Node<Svc>,
 }
 
 impl Hub {
-    /// Join `domain` as the orchestrator and create the run's services.
-    pub fn open(domain: &Domain) -> Result<Self> {
+    /// Join `domain` as the orchestrator and create the run's services (the telemetry
+    /// service's overflow depends on `lockstep`, see [`services::create_telemetry`]).
+    pub fn open(domain: &Domain, lockstep: bool) -> Result<Self> {
         let node = services::create_node("orchestrator", &domain.config()?)?;
         let _ = node.try_cleanup_dead_nodes();
         let control_board = services::create_board::<ControlMsg>(&node, CONTROL_BOARD)?;
@@ -48,6 +54,7 @@ impl Hub {
             services::pubsub::<EstimateMsg>(&node, ESTIMATE)?,
             services::pubsub::<CommandMsg>(&node, COMMAND)?,
         );
+        let telemetry = services::create_telemetry(&node, lockstep)?;
         let mut events = Vec::new();
         for s in [MEASUREMENT, ESTIMATE, COMMAND] {
             events.push(services::event(&node, &services::wake_name(s))?);
@@ -62,6 +69,7 @@ impl Hub {
             bells,
             _boards: boards,
             _pubsub: pubsub,
+            telemetry,
             _events: events,
             node,
         })
@@ -80,6 +88,7 @@ impl Hub {
     /// Tell every node the run's phase, and wake them to read it.
     pub fn set_phase(&self, phase: Phase) {
         self.control.update_with_copy(ControlMsg {
+            layout: LAYOUT_VERSION,
             phase: phase as u32,
             ..ControlMsg::default()
         });
@@ -88,6 +97,11 @@ impl Hub {
                 tracing::debug!("ringing a node: {e}");
             }
         }
+    }
+
+    /// Subscribers attached to the telemetry service (taps).
+    pub fn taps(&self) -> usize {
+        self.telemetry.dynamic_config().number_of_subscribers()
     }
 
     /// Let iceoryx2 reclaim the port slots of nodes that died.

@@ -104,6 +104,18 @@ impl HubLink {
         self.last
     }
 
+    /// Taps attached to the telemetry service (`None` if the hub is lost).
+    pub fn taps(&mut self) -> Option<usize> {
+        let line = self.request("taps")?;
+        match line.strip_prefix("taps ").and_then(|n| n.parse().ok()) {
+            Some(n) => Some(n),
+            None => {
+                self.lose(format!("answered `{line}` to a taps request"));
+                None
+            }
+        }
+    }
+
     /// Whether the hub process has exited (it must not, before [`HubLink::close`]); marks it
     /// lost if so.
     pub fn check(&mut self) -> bool {

@@ -13,7 +13,8 @@
 //! |-------------|----------------------------------------------------------------|
 //! | (start)     | `ready` once every service exists, or `error <message>`        |
 //! | `phase <n>` | `ok` (control blackboard set to phase n, every node rung)      |
-//! | `status`    | `status` and 5 numbers per role: phase done pid cpu fifo       |
+//! | `status`    | `status` and 6 numbers per role: layout phase done pid cpu fifo |
+//! | `taps`      | `taps <n>`: subscribers attached to `amsim/telemetry`          |
 //! | `cleanup`   | `ok` (iceoryx2's dead-node cleanup ran)                        |
 //! | end of input| the hub drops its ports and exits 0                            |
 
@@ -31,7 +32,8 @@ pub const HUB_ARG: &str = "hub";
 /// Serve the hub of the run at `spec_path` on stdin / stdout until stdin closes.
 pub fn serve(spec_path: &Path) -> Result<()> {
     let mut out = std::io::stdout().lock();
-    let hub = RunSpec::read(spec_path).and_then(|spec| Hub::open(&spec.domain));
+    let hub = RunSpec::read(spec_path)
+        .and_then(|spec| Hub::open(&spec.domain, spec.mode == crate::spec::Mode::Lockstep));
     let hub = match hub {
         Ok(h) => h,
         Err(e) => {
@@ -53,6 +55,7 @@ pub fn serve(spec_path: &Path) -> Result<()> {
                 Err(_) => format!("error bad phase `{n}`"),
             },
             ["status"] => format_statuses(&hub.statuses()),
+            ["taps"] => format!("taps {}", hub.taps()),
             ["cleanup"] => {
                 hub.cleanup_dead_nodes();
                 "ok".to_string()
@@ -83,8 +86,8 @@ pub fn format_statuses(s: &[StatusMsg; 3]) -> String {
     let mut line = String::from("status");
     for m in s {
         line.push_str(&format!(
-            " {} {} {} {} {}",
-            m.phase, m.done, m.pid, m.cpu, m.fifo
+            " {} {} {} {} {} {}",
+            m.layout, m.phase, m.done, m.pid, m.cpu, m.fifo
         ));
     }
     line
@@ -94,18 +97,18 @@ pub fn format_statuses(s: &[StatusMsg; 3]) -> String {
 pub fn parse_statuses(line: &str) -> Option<[StatusMsg; 3]> {
     let words: Vec<&str> = line.split_whitespace().collect();
     let (&first, nums) = words.split_first()?;
-    if first != "status" || nums.len() != 5 * Role::ALL.len() {
+    if first != "status" || nums.len() != 6 * Role::ALL.len() {
         return None;
     }
     let mut out = [StatusMsg::default(); 3];
-    for (m, n) in out.iter_mut().zip(nums.chunks_exact(5)) {
+    for (m, n) in out.iter_mut().zip(nums.chunks_exact(6)) {
         *m = StatusMsg {
-            phase: n[0].parse().ok()?,
-            done: n[1].parse().ok()?,
-            pid: n[2].parse().ok()?,
-            cpu: n[3].parse().ok()?,
-            fifo: n[4].parse().ok()?,
-            ..StatusMsg::default()
+            layout: n[0].parse().ok()?,
+            phase: n[1].parse().ok()?,
+            done: n[2].parse().ok()?,
+            pid: n[3].parse().ok()?,
+            cpu: n[4].parse().ok()?,
+            fifo: n[5].parse().ok()?,
         };
     }
     Some(out)
@@ -118,16 +121,19 @@ mod tests {
     #[test]
     fn status_lines_round_trip_and_bad_ones_are_refused() {
         let s: [StatusMsg; 3] = std::array::from_fn(|i| StatusMsg {
+            layout: 1,
             phase: i as u32 + 1,
             done: 1000 + i as u64,
             pid: 42 + i as u64,
             cpu: i as i32 - 1,
             fifo: 10 * i as i32,
-            ..StatusMsg::default()
         });
         assert_eq!(parse_statuses(&format_statuses(&s)), Some(s));
         assert_eq!(parse_statuses("status 1 2 3"), None);
         assert_eq!(parse_statuses("ok"), None);
-        assert_eq!(parse_statuses("status 1 2 3 4 x 1 2 3 4 5 1 2 3 4 5"), None);
+        assert_eq!(
+            parse_statuses("status 1 1 2 3 4 x 1 1 2 3 4 5 1 1 2 3 4 5"),
+            None
+        );
     }
 }

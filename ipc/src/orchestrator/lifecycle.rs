@@ -6,13 +6,14 @@
 use super::blame::{self, Stage};
 use super::children::{describe, Children};
 use super::collect;
+use super::domain_file::{DomainFile, DOMAIN_FILE};
 use super::hub_link::HubLink;
 use super::options::{RunOptions, POLL, STOP_GRACE};
 use super::report::{NodeFailure, NodeSummary, RunOutcome, RunReport};
-use crate::domain::{self, Domain};
+use crate::domain::{self, alive, Domain, DomainClaim};
 use crate::error::{IpcError, Result};
 use crate::load;
-use crate::payload::{Phase, StatusMsg};
+use crate::payload::{Phase, StatusMsg, LAYOUT_VERSION};
 use crate::role::Role;
 use crate::signals;
 use crate::spec::{self, RunSpec};
@@ -28,6 +29,8 @@ pub struct Run {
     started: Instant,
     stale_files_removed: usize,
     domain: Domain,
+    /// The owner file of a named domain (released when the run is dropped).
+    _claim: Option<DomainClaim>,
     scratch: PathBuf,
     spec: RunSpec,
     hub: Option<HubLink>,
@@ -40,6 +43,8 @@ pub struct Run {
     children: Children,
     load0: load::Snapshot,
     handshake_ms: f64,
+    /// Taps attached at go.
+    taps: usize,
     ready: bool,
     stopped: bool,
     failure: Option<NodeFailure>,
@@ -54,12 +59,20 @@ impl Run {
         let started = Instant::now();
         signals::install();
         let stale_files_removed = domain::remove_stale_domains();
-        let domain = Domain::unique();
+        // The scratch directory is named for a unique token (with this process's pid, for
+        // recovery), whatever the domain.
+        let token = Domain::unique();
+        let domain = match &opts.service.domain {
+            Some(name) => Domain::named(name)?,
+            None => token.clone(),
+        };
+        let claim = domain.claim(&opts.out_dir)?;
         let scratch = opts.out_dir.join(format!(
             "{}{}",
             super::recover::SCRATCH_STEM,
-            domain.prefix.trim_end_matches('_')
+            token.prefix.trim_end_matches('_')
         ));
+        let _ = std::fs::remove_file(opts.out_dir.join(DOMAIN_FILE));
         std::fs::create_dir_all(&scratch)
             .map_err(|e| IpcError::io(format!("creating {}", scratch.display()), e))?;
         let spec = RunSpec {
@@ -78,6 +91,7 @@ impl Run {
             started,
             stale_files_removed,
             domain,
+            _claim: claim,
             scratch,
             spec,
             hub: None,
@@ -87,6 +101,7 @@ impl Run {
             children: Children::default(),
             load0: load::Snapshot::take(),
             handshake_ms: 0.0,
+            taps: 0,
             ready: false,
             stopped: false,
             failure: None,
@@ -101,8 +116,22 @@ impl Run {
             &spec_path,
             opts.handshake_timeout,
         )?);
+        let file = DomainFile::new(
+            &run.spec,
+            &run.domain,
+            opts.service.external,
+            opts.service.wait_for_taps,
+        );
+        let path = file.write(&opts.out_dir)?;
+        if let Some(info) = run.domain.info_file() {
+            file.write_to(&info)?;
+        }
+        eprintln!("{}", file.announce(&path));
         run.load0 = load::Snapshot::take();
-        for role in Role::ALL {
+        for role in Role::ALL
+            .into_iter()
+            .filter(|&r| Some(r) != opts.service.external)
+        {
             if let Err(e) = run.children.spawn(&opts.exe, role, &spec_path) {
                 run.stop();
                 return Err(e);
@@ -121,9 +150,12 @@ impl Run {
         &self.scratch
     }
 
-    /// The pid of `role`'s node process.
+    /// The pid of `role`'s node process (an external role's as it last reported it).
     pub fn pid(&self, role: Role) -> u32 {
-        self.children.pid(role)
+        match self.children.pid(role) {
+            0 => self.last_statuses[role.index()].pid as u32,
+            p => p,
+        }
     }
 
     /// Wait until every node has created its ports and reports ready (so no sample can be
@@ -146,6 +178,25 @@ impl Run {
                 self.stop();
                 return Err(IpcError::HubLost { why });
             }
+            if let Err(e) = self.check_external(&statuses, t.elapsed()) {
+                self.stop();
+                return Err(e);
+            }
+            if let Some(bad) = Role::ALL.into_iter().find(|&r| {
+                let s = statuses[r.index()];
+                s.pid != 0 && s.layout != LAYOUT_VERSION
+            }) {
+                self.stop();
+                return Err(IpcError::External {
+                    role: bad,
+                    why: format!(
+                        "joined (pid {}) with layout version {}; this amsim speaks {}",
+                        statuses[bad.index()].pid,
+                        statuses[bad.index()].layout,
+                        LAYOUT_VERSION
+                    ),
+                });
+            }
             let not_ready = Role::ALL
                 .into_iter()
                 .find(|&r| Phase::from_u32(statuses[r.index()].phase) != Phase::Ready);
@@ -153,7 +204,8 @@ impl Run {
                 self.ready = true;
                 break;
             };
-            if t.elapsed() > self.opts.handshake_timeout {
+            if Some(role) != self.opts.service.external && t.elapsed() > self.opts.handshake_timeout
+            {
                 self.stop();
                 return Err(IpcError::Handshake {
                     role,
@@ -162,8 +214,107 @@ impl Run {
             }
             std::thread::sleep(Duration::from_micros(500));
         }
+        if self.ready {
+            if let Err(e) = self.wait_for_taps(t) {
+                self.stop();
+                return Err(e);
+            }
+        }
         self.handshake_ms = t.elapsed().as_secs_f64() * 1e3;
         Ok(())
+    }
+
+    /// During the handshake: the external role's process must join within the join timeout
+    /// and stay alive.
+    fn check_external(&self, statuses: &[StatusMsg; 3], waited: Duration) -> Result<()> {
+        let Some(role) = self.opts.service.external else {
+            return Ok(());
+        };
+        let s = statuses[role.index()];
+        let timeout = self.opts.service.join_timeout;
+        if s.pid == 0 && waited > timeout {
+            return Err(IpcError::External {
+                role,
+                why: format!(
+                    "no process joined within {} s (none wrote `{}` in domain {}; see {})",
+                    timeout.as_secs_f64(),
+                    crate::services::status_name(role),
+                    self.domain.prefix,
+                    self.opts.out_dir.join(DOMAIN_FILE).display()
+                ),
+            });
+        }
+        if s.pid != 0 && !alive(s.pid as u32) {
+            return Err(IpcError::External {
+                role,
+                why: format!("its process (pid {}) died before go", s.pid),
+            });
+        }
+        if s.pid != 0 && waited > timeout + self.opts.handshake_timeout {
+            return Err(IpcError::External {
+                role,
+                why: format!(
+                    "pid {} joined but never reported ready (phase {})",
+                    s.pid, s.phase
+                ),
+            });
+        }
+        Ok(())
+    }
+
+    /// `--wait-for-taps N`: wait (bounded by the join timeout from `since`) until N
+    /// subscribers are on the telemetry service.
+    fn wait_for_taps(&mut self, since: Instant) -> Result<()> {
+        let wanted = self.opts.service.wait_for_taps;
+        if wanted == 0 {
+            return Ok(());
+        }
+        let timeout = self.opts.service.join_timeout;
+        loop {
+            let got = self.hub.as_mut().and_then(|h| h.taps());
+            let Some(got) = got else {
+                let why = self.hub.as_ref().and_then(|h| h.lost()).unwrap_or("lost");
+                return Err(IpcError::HubLost { why: why.into() });
+            };
+            if got >= wanted {
+                self.taps = got;
+                return Ok(());
+            }
+            if since.elapsed() > timeout || signals::stop_requested() {
+                return Err(IpcError::Taps {
+                    wanted,
+                    got,
+                    timeout_ms: timeout.as_millis() as u64,
+                });
+            }
+            std::thread::sleep(Duration::from_millis(2));
+        }
+    }
+
+    /// While running: the external role's process must stay alive and not fail.
+    fn watch_external(&mut self) {
+        let Some(role) = self.opts.service.external else {
+            return;
+        };
+        if self.failure.is_some() {
+            return;
+        }
+        let s = self.last_statuses[role.index()];
+        let gone = s.pid != 0 && !alive(s.pid as u32);
+        let failed = Phase::from_u32(s.phase) == Phase::Failed;
+        if gone || failed {
+            self.failure = Some(NodeFailure {
+                node: role,
+                pid: s.pid as u32,
+                at_sample: blame::at_sample(role, &s),
+                cause: if gone {
+                    "(external) died: its process is gone".into()
+                } else {
+                    "(external) reported failure".into()
+                },
+            });
+            self.tell_stop();
+        }
     }
 
     /// Say go and watch the nodes until the plant exits, a node fails, or SIGINT/SIGTERM.
@@ -178,12 +329,16 @@ impl Run {
         }
         for n in 0u64.. {
             self.poll_exits(Stage::Running);
-            if self.failure.is_some() || self.children.exit(Role::Plant).is_some() {
+            if self.failure.is_some() || self.plant_ended() {
                 break;
             }
             if n % STATUS_EVERY == 0 {
                 // Keep the progress known, should the hub be lost later.
                 self.statuses();
+                self.watch_external();
+                if self.failure.is_some() {
+                    break;
+                }
             }
             if signals::stop_requested() {
                 self.interrupted = true;
@@ -240,19 +395,28 @@ impl Run {
         self.stop();
         let load = self.load0.load_since();
         let statuses = self.statuses();
-        let nodes: Vec<NodeSummary> = self
-            .children
-            .roles()
+        let external = self.opts.service.external;
+        let nodes: Vec<NodeSummary> = Role::ALL
             .into_iter()
+            .filter(|&r| Some(r) == external || self.children.pid(r) != 0)
             .map(|role| {
                 let s = statuses[role.index()];
+                let external = Some(role) == external;
                 NodeSummary {
                     node: role,
-                    pid: self.children.pid(role),
-                    exit: self
-                        .children
-                        .exit(role)
-                        .map_or("unknown".into(), |e| describe(&e)),
+                    pid: if external {
+                        s.pid as u32
+                    } else {
+                        self.children.pid(role)
+                    },
+                    external,
+                    exit: match self.children.exit(role) {
+                        Some(e) => describe(&e),
+                        None if external => {
+                            format!("external, last phase {:?}", Phase::from_u32(s.phase))
+                        }
+                        None => "unknown".into(),
+                    },
                     samples_done: s.done,
                     cpu: (s.cpu >= 0).then_some(s.cpu),
                     fifo: (s.fifo > 0).then_some(s.fifo),
@@ -264,9 +428,21 @@ impl Run {
         let hub = self.close_hub();
 
         let ended_early = self.failure.is_some() || self.interrupted;
-        let (rows, plant) = collect::plant_outputs(&self.spec, ended_early)?;
+        let (rows, plant) = if external == Some(Role::Plant) {
+            (Vec::new(), None) // an outside plant keeps its own log
+        } else {
+            collect::plant_outputs(&self.spec, ended_early)?
+        };
         if let (false, Some(p)) = (ended_early, &plant) {
             self.failure = blame::plant_ended_early(p, self.children.pid(Role::Plant));
+        }
+        if let (Some(f), Some(why)) = (
+            self.failure.as_mut(),
+            plant.as_ref().and_then(|p| p.failure.as_ref()),
+        ) {
+            if f.cause.contains("rejected") {
+                f.cause = format!("{}: {why}", f.cause);
+            }
         }
         self.domain.remove_resources();
         let report = RunReport {
@@ -275,6 +451,9 @@ impl Run {
             timing: self.opts.timing,
             placement: self.opts.placement,
             domain_prefix: self.domain.prefix.clone(),
+            domain_name: self.domain.name.clone(),
+            external,
+            taps_at_go: self.taps,
             wall_seconds: self.started.elapsed().as_secs_f64(),
             handshake_ms: self.handshake_ms,
             plant,
@@ -323,6 +502,17 @@ impl Run {
         ok
     }
 
+    /// Whether the plant's part is over: our plant node exited, or an external plant reported
+    /// done or failed.
+    fn plant_ended(&self) -> bool {
+        if self.opts.service.external == Some(Role::Plant) {
+            let phase = Phase::from_u32(self.last_statuses[Role::Plant.index()].phase);
+            matches!(phase, Phase::Done | Phase::Failed)
+        } else {
+            self.children.exit(Role::Plant).is_some()
+        }
+    }
+
     fn at_sample(&mut self, role: Role) -> u64 {
         let s = self.statuses();
         blame::at_sample(role, &s[role.index()])
@@ -336,7 +526,10 @@ impl Run {
                 continue;
             }
             let statuses = self.statuses();
-            let pid = |r| self.children.pid(r);
+            let pid = |r: Role| match self.children.pid(r) {
+                0 => statuses[r.index()].pid as u32,
+                p => p,
+            };
             if let Some(f) = blame::judge(role, &status, stage, &statuses, pid, watchdog_ms) {
                 tracing::debug!("{f}");
                 self.failure = Some(f);

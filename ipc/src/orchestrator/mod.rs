@@ -17,6 +17,7 @@
 pub mod blame;
 pub mod children;
 pub mod collect;
+pub mod domain_file;
 pub mod hub;
 pub mod hub_link;
 pub mod hub_process;
@@ -27,7 +28,7 @@ pub mod report;
 
 use crate::error::IpcError;
 pub use lifecycle::Run;
-pub use options::{RunOptions, POLL, STOP_GRACE};
+pub use options::{RunOptions, ServiceOptions, DEFAULT_JOIN_TIMEOUT, POLL, STOP_GRACE};
 pub use report::{NodeFailure, NodeSummary, RunOutcome, RunReport};
 
 /// Run the three nodes to the end of the scenario (or the first failure): [`Run::start`],

@@ -1,5 +1,6 @@
 //! What to run (`RunOptions`) and the orchestrator's fixed timing.
 
+use crate::role::Role;
 use crate::spec::{Mode, Placement, Timing};
 use amsim_controller::{ControllerKind, Scenario};
 use std::path::PathBuf;
@@ -29,4 +30,33 @@ pub struct RunOptions {
     pub exe: PathBuf,
     /// How long the nodes get to become ready.
     pub handshake_timeout: Duration,
+    /// The run as an open service: named domain, external role, taps.
+    pub service: ServiceOptions,
 }
+
+/// How outside processes join a run (docs/ipc-protocol.md).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ServiceOptions {
+    /// `--domain NAME`: a named domain (`amsim-NAME_`); `None`: a unique one.
+    pub domain: Option<String>,
+    /// `--external ROLE`: this role is played by an outside process (not spawned).
+    pub external: Option<Role>,
+    /// How long the external process (and the taps) get to join.
+    pub join_timeout: Duration,
+    /// `--wait-for-taps N`: do not say go before N subscribers are on `amsim/telemetry`.
+    pub wait_for_taps: usize,
+}
+
+impl Default for ServiceOptions {
+    fn default() -> Self {
+        Self {
+            domain: None,
+            external: None,
+            join_timeout: DEFAULT_JOIN_TIMEOUT,
+            wait_for_taps: 0,
+        }
+    }
+}
+
+/// How long an external role and the taps get to join by default.
+pub const DEFAULT_JOIN_TIMEOUT: Duration = Duration::from_secs(30);

@@ -39,6 +39,8 @@ pub struct NodeSummary {
     pub node: Role,
     /// Pid.
     pub pid: u32,
+    /// Whether an outside process played it (`--external`).
+    pub external: bool,
     /// Exit status, as text.
     pub exit: String,
     /// Samples it completed.
@@ -62,6 +64,12 @@ pub struct RunReport {
     pub placement: Placement,
     /// The iceoryx2 prefix of the run.
     pub domain_prefix: String,
+    /// The domain name (`--domain`), if named.
+    pub domain_name: Option<String>,
+    /// The role played by an outside process (`--external`), if any.
+    pub external: Option<Role>,
+    /// Taps attached to `amsim/telemetry` at go (counted with `--wait-for-taps` only).
+    pub taps_at_go: usize,
     /// Wall time of the whole run including start-up and shutdown, s.
     pub wall_seconds: f64,
     /// Start-up: spawn to all nodes ready, ms.
