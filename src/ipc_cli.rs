@@ -16,6 +16,9 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
 
+/// The longest `--watchdog-ms` (the lockstep default).
+const MAX_WATCHDOG_MS: u64 = 1000;
+
 /// Pacing mode (CLI form).
 #[derive(Debug, Clone, Copy, ValueEnum)]
 pub enum ModeArg {
@@ -66,7 +69,8 @@ pub struct RunCmd {
     #[arg(long)]
     pub deadline_us: Option<u64>,
     /// Watchdog: silence after which a node is declared dead, ms (default 1000 in lockstep,
-    /// 100 in realtime; at most those).
+    /// 100 in realtime; at most 1000: a realtime run with an outside process that may stall,
+    /// e.g. a Python controller, may need more than the default).
     #[arg(long)]
     pub watchdog_ms: Option<u64>,
     /// CPU placement: `none`, `same` (all nodes on the last CPU), `same:N`, `split`
@@ -214,11 +218,9 @@ pub fn run(cmd: &RunCmd) -> Result<ExitCode> {
     }
     let watchdog_ns = match cmd.watchdog_ms {
         Some(0) => bail!("--watchdog-ms must be positive"),
-        Some(ms) if ms * 1_000_000 > defaults.watchdog_ns => bail!(
-            "--watchdog-ms {ms}: at most {} ms in {} mode",
-            defaults.watchdog_ns / 1_000_000,
-            mode.name()
-        ),
+        Some(ms) if ms > MAX_WATCHDOG_MS => {
+            bail!("--watchdog-ms {ms}: at most {MAX_WATCHDOG_MS} ms")
+        }
         Some(ms) => ms * 1_000_000,
         None => defaults.watchdog_ns,
     };

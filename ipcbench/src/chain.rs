@@ -73,6 +73,8 @@ pub fn plant(
             return Err(BenchError::Timeout("chain handshake".into()));
         }
         out.send(MeasurementMsg {
+            layout: amsim_ipc::payload::LAYOUT_VERSION,
+            _pad: 0,
             k: HELLO | n,
             ..MeasurementMsg::default()
         })
@@ -109,6 +111,8 @@ pub fn plant(
         state[0] = k as f64;
         let t0 = now_ns();
         out.send(MeasurementMsg {
+            layout: amsim_ipc::payload::LAYOUT_VERSION,
+            _pad: 0,
             k,
             t: k as f64 * 1e-3,
             state,
@@ -142,6 +146,8 @@ pub fn plant(
     let cpu_ns = process_cpu_ns() - cpu0;
     let wall_ns = now_ns() - wall0;
     out.send(MeasurementMsg {
+        layout: amsim_ipc::payload::LAYOUT_VERSION,
+        _pad: 0,
         k: STOP,
         ..MeasurementMsg::default()
     })
@@ -201,6 +207,8 @@ pub fn node(config: &iceoryx2::config::Config, role: ChainRole, warmup: u64) -> 
                 let recv = now_ns();
                 rep.touched = rep.touched.wrapping_add(m.state[0] as u64);
                 out.send(EstimateMsg {
+                    layout: amsim_ipc::payload::LAYOUT_VERSION,
+                    _pad: 0,
                     k: m.k,
                     t: m.t,
                     d_m: [m.state[0], m.state[1], m.state[2]],
@@ -226,6 +234,8 @@ pub fn node(config: &iceoryx2::config::Config, role: ChainRole, warmup: u64) -> 
                 let recv = now_ns();
                 rep.touched = rep.touched.wrapping_add(e.d_m[0] as u64);
                 out.send(CommandMsg {
+                    layout: amsim_ipc::payload::LAYOUT_VERSION,
+                    _pad0: 0,
                     k: e.k,
                     t: e.t,
                     d_m: e.d_m,

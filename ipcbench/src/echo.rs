@@ -31,6 +31,7 @@ pub fn run(spec: &str) -> Result<EchoReport> {
     let domain = Domain {
         prefix: spec.prefix.clone(),
         root: spec.root.clone(),
+        name: None,
     };
     let config = domain
         .config()
