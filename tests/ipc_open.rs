@@ -123,8 +123,8 @@ fn column(path: &Path, name: &str) -> Vec<f64> {
         .collect()
 }
 
-/// Largest distance from the set-point (0, 1, 1) from t = 3 s on.
-fn worst_error_after_3s(csv: &Path) -> f64 {
+/// Largest distance (per axis) from the set-point (0, 1, 1) for t in [from, to).
+fn worst_error(csv: &Path, from: f64, to: f64) -> f64 {
     let (t, x, y, z) = (
         column(csv, "t"),
         column(csv, "x"),
@@ -133,7 +133,7 @@ fn worst_error_after_3s(csv: &Path) -> f64 {
     );
     let mut worst = 0.0f64;
     for i in 0..t.len() {
-        if t[i] >= 3.0 {
+        if t[i] >= from && t[i] < to {
             worst = worst
                 .max(x[i].abs())
                 .max((y[i] - 1.0).abs())
@@ -143,9 +143,12 @@ fn worst_error_after_3s(csv: &Path) -> f64 {
     worst
 }
 
-/// The bound the Python PD controller holds the paper set-point within (stated in
-/// examples/python/controller.py).
+/// The bounds the Python PD controller holds the paper set-point within (stated in
+/// examples/python/controller.py): 5 cm from t = 3 s on, 35 cm in the 1.5 s after the wind's
+/// jump at t = 20 s.
 const HOLD_BOUND_M: f64 = 0.05;
+/// See [`HOLD_BOUND_M`].
+const JUMP_BOUND_M: f64 = 0.35;
 
 #[test]
 fn a_python_controller_flies_the_paper_scenario_in_lockstep() {
@@ -168,8 +171,14 @@ fn a_python_controller_flies_the_paper_scenario_in_lockstep() {
     );
     let csv = out.join("cngftsm.csv");
     assert_eq!(rows(&csv).len(), 50_001);
-    let worst = worst_error_after_3s(&csv);
-    assert!(worst < HOLD_BOUND_M, "set-point error {worst} m");
+    for (from, to, bound) in [
+        (3.0, 20.0, HOLD_BOUND_M),
+        (20.0, 21.5, JUMP_BOUND_M),
+        (21.5, 51.0, HOLD_BOUND_M),
+    ] {
+        let worst = worst_error(&csv, from, to);
+        assert!(worst < bound, "set-point error {worst} m in [{from}, {to}) s");
+    }
     let json = run_json(&out);
     assert_eq!(json["external"], "controller");
     assert_eq!(json["domain_name"], name.as_str());

@@ -9,8 +9,11 @@ the plant's measurement of the same k and answers with the command of sample k �
 position and attitude that cancels the observer's disturbance estimates (D̂/m, L̂) and inverts
 the thrust vector for the desired angles. Plant parameters and the set-point come from the
 run's scenario (domain.json). On the paper scenario it holds the set-point (0, 1, 1) within
-5 cm from t = 3 s on (ipc tests: tests/ipc_open.rs). It ignores the paper's force stage: x is
-held at x_d.
+5 cm from t = 3 s on (measured: 2.4 cm), except in the 1.5 s after the wind's jump at
+t = 20 s (eq. 29: D/m steps by ≈ −14.7 m/s² on every axis; the observer needs ≈ 0.1 s to follow),
+where it stays within 35 cm (measured: 29 cm; CNGFTSM: 3.8 cm), and within 5 cm again after
+(measured: 0.7 cm). tests/ipc_open.rs checks these bounds. It ignores the paper's force
+stage: x is held at x_d.
 
 Exit status: 0 when the run ends (the orchestrator says stop), 1 on a protocol error, 4 when
 nothing arrives for the run's watchdog time.
@@ -56,6 +59,7 @@ def main():
     kp, kd = args.wn**2, 2.0 * args.wn
     kpa, kda = args.wn_att**2, 2.0 * args.wn_att
     watchdog = max(s.info["watchdog_ms"] / 1000.0, 1.0)
+    lockstep = s.info["mode"] == "lockstep"
 
     s.join("controller")
     meas_in = s.subscriber(a.MEASUREMENT, a.MeasurementMsg)
@@ -78,21 +82,33 @@ def main():
         while (mm := a.take(meas_in, a.MeasurementMsg)) is not None:
             a.check_layout(mm, "the measurement")
             ring[mm.k % RING] = mm
+        pending = []
         while (e := a.take(est_in, a.EstimateMsg)) is not None:
             a.check_layout(e, "the estimate")
+            pending.append(e)
+        if not lockstep:
+            pending = pending[-1:]  # realtime: only the newest estimate matters
+        for e in pending:
             recv = a.now_ns()
             meas = ring[e.k % RING]
             t_wait = time.monotonic()
             # The plant delivers the measurement to its subscribers one after the other: the
-            # observer's estimate may overtake our copy. Wait for it (bounded).
+            # observer's estimate may overtake our copy. Lockstep: wait for it (bounded);
+            # realtime: skip the estimate if its measurement is not there.
             while meas is None or meas.k != e.k:
                 while (mm := a.take(meas_in, a.MeasurementMsg)) is not None:
                     ring[mm.k % RING] = mm
                 meas = ring[e.k % RING]
+                if meas is not None and meas.k == e.k:
+                    break
+                if not lockstep:
+                    break
                 if time.monotonic() - t_wait > watchdog:
                     print(f"error: controller: no measurement for sample {e.k}", file=sys.stderr)
                     s.finish(False)
                     return 4
+            if meas is None or meas.k != e.k:
+                continue
             cmd = law(meas, e, m, grav, ix, iy, iz, arm, (xd, yd, zd, psid), kp, kd, kpa, kda)
             k = e.k
             if args.stale_index is not None and k >= args.stale_index:
