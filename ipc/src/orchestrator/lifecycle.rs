@@ -111,10 +111,12 @@ impl Run {
         run.spec.scenario_toml = spec::scenario_toml(&opts.scenario)?;
         let spec_path = run.scratch.join("spec.json");
         run.spec.write(&spec_path)?;
+        // The hub's start-up is not the nodes' handshake: a short handshake timeout must not
+        // fail a hub that a loaded machine starts slowly.
         run.hub = Some(HubLink::start(
             &opts.exe,
             &spec_path,
-            opts.handshake_timeout,
+            opts.handshake_timeout.max(super::hub_link::ANSWER_TIMEOUT),
         )?);
         let file = DomainFile::new(
             &run.spec,
