@@ -16,8 +16,9 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
 
-/// The longest `--watchdog-ms` (the lockstep default).
-const MAX_WATCHDOG_MS: u64 = 1000;
+/// The longest `--watchdog-ms` (a loop with an outside process on a loaded machine may stall
+/// for seconds; the defaults stay 1000 and 100).
+const MAX_WATCHDOG_MS: u64 = 10_000;
 
 /// Pacing mode (CLI form).
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -69,8 +70,8 @@ pub struct RunCmd {
     #[arg(long)]
     pub deadline_us: Option<u64>,
     /// Watchdog: silence after which a node is declared dead, ms (default 1000 in lockstep,
-    /// 100 in realtime; at most 1000: a realtime run with an outside process that may stall,
-    /// e.g. a Python controller, may need more than the default).
+    /// 100 in realtime; at most 10000: a run with an outside process that may stall, e.g. a
+    /// Python controller on a loaded machine, may need more than the default).
     #[arg(long)]
     pub watchdog_ms: Option<u64>,
     /// CPU placement: `none`, `same` (all nodes on the last CPU), `same:N`, `split`

@@ -143,6 +143,10 @@ fn worst_error(csv: &Path, from: f64, to: f64) -> f64 {
     worst
 }
 
+/// The watchdog of runs with a Python process in the loop: a shared machine under heavy load
+/// stalls an unpinned Python process for over a second now and then (seen: 1.9 s).
+const LOADED: &str = "10000";
+
 /// The bounds the Python PD controller holds the paper set-point within (stated in
 /// examples/python/controller.py): 5 cm from t = 3 s on, 35 cm in the 1.5 s after the wind's
 /// jump at t = 20 s.
@@ -154,7 +158,11 @@ const JUMP_BOUND_M: f64 = 0.35;
 fn a_python_controller_flies_the_paper_scenario_in_lockstep() {
     let name = domain("ctl");
     let out = temp_dir("ctl");
-    let run = amsim_run(&name, &out, &["--external", "controller"]);
+    let run = amsim_run(
+        &name,
+        &out,
+        &["--external", "controller", "--watchdog-ms", LOADED],
+    );
     let py = example("controller.py", &["--domain", &name])
         .output()
         .unwrap();
@@ -177,7 +185,10 @@ fn a_python_controller_flies_the_paper_scenario_in_lockstep() {
         (21.5, 51.0, HOLD_BOUND_M),
     ] {
         let worst = worst_error(&csv, from, to);
-        assert!(worst < bound, "set-point error {worst} m in [{from}, {to}) s");
+        assert!(
+            worst < bound,
+            "set-point error {worst} m in [{from}, {to}) s"
+        );
     }
     let json = run_json(&out);
     assert_eq!(json["external"], "controller");
@@ -212,7 +223,7 @@ fn a_python_controller_completes_a_5_s_realtime_run() {
         "--mode",
         "realtime",
         "--watchdog-ms",
-        "1000",
+        LOADED,
         "--set",
         "simulation.duration=5",
     ];
@@ -248,7 +259,14 @@ fn the_python_tap_reproduces_amsims_csv_byte_for_byte_in_lockstep() {
     let run = amsim_run(
         &name,
         &out,
-        &["--wait-for-taps", "1", "--set", "simulation.duration=10"],
+        &[
+            "--wait-for-taps",
+            "1",
+            "--watchdog-ms",
+            LOADED,
+            "--set",
+            "simulation.duration=10",
+        ],
     );
     let tap_csv = out.join("tap.csv");
     let tap = example("tap.py", &["--domain", &name, tap_csv.to_str().unwrap()])
@@ -285,7 +303,7 @@ fn a_realtime_tap_writes_only_amsims_rows() {
             "--wait-for-taps",
             "1",
             "--watchdog-ms",
-            "1000",
+            LOADED,
             "--set",
             "simulation.duration=5",
         ],
@@ -330,7 +348,11 @@ fn wait_until_running(out: &Path, child: &mut Child) {
 fn killing_the_external_controller_is_reported_naming_it_and_keeps_the_rows() {
     let name = domain("kill");
     let out = temp_dir("kill");
-    let mut run = amsim_run(&name, &out, &["--external", "controller"]);
+    let mut run = amsim_run(
+        &name,
+        &out,
+        &["--external", "controller", "--watchdog-ms", LOADED],
+    );
     let mut py = example("controller.py", &["--domain", &name])
         .stdout(Stdio::null())
         .stderr(Stdio::null())

@@ -341,11 +341,11 @@ fn bad_run_options_are_rejected_with_a_clear_message() {
                 "--mode",
                 "realtime",
                 "--watchdog-ms",
-                "5000",
+                "50000",
                 "-o",
                 out,
             ],
-            "at most 1000 ms",
+            "at most 10000 ms",
         ),
         (
             vec!["run", "--deadline-us", "2000", "-o", out],

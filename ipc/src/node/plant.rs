@@ -98,7 +98,7 @@ impl Node for PlantNode {
     /// are late and counted).
     fn poll(&mut self) -> Result<Option<CommandMsg>> {
         while let Some(c) = self.intake.take()? {
-            check_layout("the command", c.layout).map_err(|what| reject(what))?;
+            check_layout("the command", c.layout).map_err(reject)?;
             if c.k == self.k {
                 self.hists.record(&c, now_ns());
                 return Ok(Some(c));
