@@ -371,7 +371,7 @@ fn killing_the_external_controller_is_reported_naming_it_and_keeps_the_rows() {
     let json = run_json(&out);
     assert_eq!(json["failure"]["node"], "controller");
     let n = rows(&out.join("cngftsm.csv")).len();
-    assert!(n >= 300 && n < 50_001, "{n} rows");
+    assert!((300..50_001).contains(&n), "{n} rows");
     assert_eq!(json["rows"], n as u64);
     assert_clean(&name);
     std::fs::remove_dir_all(out).unwrap();
