@@ -15,7 +15,9 @@ Requires `iceoryx2==0.10.0` (the version amsim is built with; scripts/python-env
 """
 
 import ctypes
+import decimal
 import json
+import math
 import os
 import time
 from ctypes import c_double, c_int32, c_uint8, c_uint32, c_uint64
@@ -479,38 +481,27 @@ def now_ns():
 
 def format_number(x):
     """A float as amsim's CSV writes it: Rust's `{}` — the shortest digits that read back to
-    the same double, in positional notation (no exponent), `-0` for negative zero, `NaN`,
-    `inf`, `-inf`."""
+    the same double (an exact tie between two such digit strings goes to the larger magnitude,
+    where Python's repr picks the even one), in positional notation (no exponent), `-0` for
+    negative zero, `NaN`, `inf`, `-inf`."""
     if x != x:
         return "NaN"
     if x in (float("inf"), float("-inf")):
         return "inf" if x > 0 else "-inf"
-    r = repr(x)
-    neg = r.startswith("-")
-    if neg:
-        r = r[1:]
-    if "e" in r or "E" in r:
-        mant, exp = r.lower().split("e")
-        exp = int(exp)
-    else:
-        mant, exp = r, 0
-    if "." in mant:
-        intpart, frac = mant.split(".")
-    else:
-        intpart, frac = mant, ""
-    digits = (intpart + frac).lstrip("0")
-    # position of the decimal point relative to the start of `digits`
-    point = len(intpart) - (len(intpart + frac) - len((intpart + frac).lstrip("0"))) + exp
-    digits = digits.rstrip("0")
-    if not digits:
-        return "-0" if neg else "0"
-    if point <= 0:
-        s = "0." + "0" * (-point) + digits
-    elif point >= len(digits):
-        s = digits + "0" * (point - len(digits))
-    else:
-        s = digits[:point] + "." + digits[point:]
-    return ("-" if neg else "") + s
+    if x == 0.0:
+        return "-0" if math.copysign(1.0, x) < 0 else "0"
+    neg = x < 0
+    mag = -x if neg else x
+    with decimal.localcontext() as ctx:
+        ctx.prec = 2000  # exact for every double
+        d = decimal.Decimal(repr(mag))
+        exact = decimal.Decimal(mag)
+        if d < exact:
+            up = d + decimal.Decimal((0, (1,), d.as_tuple().exponent))
+            if up - exact == exact - d and float(up) == mag:
+                d = up
+        text = format(d.normalize(), "f")
+    return ("-" if neg else "") + text
 
 
 def csv_header():
