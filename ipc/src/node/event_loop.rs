@@ -11,6 +11,10 @@ use crate::role::Role;
 use std::path::Path;
 use std::time::{Duration, Instant};
 
+/// After the last sample, how long a node waits for the orchestrator's stop before it ends on
+/// its own (its watchdog no longer applies: nothing more is expected).
+pub const FINAL_WAIT: Duration = Duration::from_secs(30);
+
 /// What a node wants after it has handled a sample.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Flow {
@@ -108,6 +112,17 @@ impl Context {
                 return Ok(None);
             }
             let silent = self.last_input.elapsed();
+            if due_ns.is_none() && self.done() > self.scenario.intervals() {
+                // Every sample is done: nothing more is expected, so silence is no failure
+                // (the plant may take long to flush and exit on a loaded machine). Wait for
+                // the orchestrator's stop, bounded.
+                if silent >= FINAL_WAIT {
+                    return Ok(None);
+                }
+                self.inbox
+                    .wait((FINAL_WAIT - silent).min(Duration::from_millis(100)))?;
+                continue;
+            }
             let fired = || IpcError::Watchdog {
                 role: self.role,
                 waiting_for,
