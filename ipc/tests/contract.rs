@@ -375,7 +375,7 @@ fn the_python_csv_format_is_rusts_and_its_columns_are_amsims() {
         f64::MAX,
         f64::MIN_POSITIVE,
         123456.789,
-        -1245589922904105.25, // a tie: Rust "…105.3", Python's repr "…105.2"
+        -(1245589922904105.0 + 0.25), // a tie: Rust "…105.3", Python's repr "…105.2"
         0.125,
         2.5,
         1e-310,
