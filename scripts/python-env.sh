@@ -3,8 +3,10 @@
 # pinned FMI tools the FMU tests and examples use: fmpy (validate + FMU2Slave), the FMU
 # manipulation toolbox (`fmutool -check`), libcosimpy (the libcosim master), matplotlib (the
 # example's plot) and hyperqueue (its embedded server and worker run the sweep's HyperQueue
-# recipe in tests/cluster.rs) and ziglang (zig as the linker of `cargo xtask fmu`, through
-# cargo-zigbuild, so the FMU libraries need only glibc 2.17). Re-running it only installs what is missing or pinned differently.
+# recipe in tests/cluster.rs), ziglang (zig as the linker of `cargo xtask fmu`, through
+# cargo-zigbuild, so the FMU libraries need only glibc 2.17) and iceoryx2 (the Python binding
+# the IPC examples and python/amsim_ipc.py use to join an `amsim run`, tests/ipc_open.rs).
+# Re-running it only installs what is missing or pinned differently.
 set -euo pipefail
 
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -18,6 +20,7 @@ pins=(
   "matplotlib==3.10.9"
   "hyperqueue==0.27.0"
   "ziglang==0.17.1"
+  "iceoryx2==0.10.0"
 )
 
 if [ ! -x "$venv/bin/python" ]; then
