@@ -3,7 +3,7 @@
     cargo xtask fmu                       # writes target/fmu/*.fmu
     bash scripts/python-env.sh            # .venv with fmpy, matplotlib (pinned)
     .venv/bin/python examples/fmpy_closed_loop.py [--fmus target/fmu] [--controller cngftsm]
-                                                  [--stop 50] [--out contact_force.png] [--plot-from 10]
+                                                  [--stop 50] [--out fmpy_closed_loop.png] [--plot-from 10]
 
 The master is Gauss-Seidel (plant outputs -> controller inputs, read the controller, controller
 outputs -> plant inputs, then step both), which reproduces `amsim simulate` bit for bit. Ports
@@ -39,7 +39,7 @@ def main():
     ap.add_argument("--fmus", default="target/fmu")
     ap.add_argument("--controller", default="cngftsm", choices=["cngftsm", "gftsm", "cnsm", "cpid", "ibc"])
     ap.add_argument("--stop", type=float, default=50.0)
-    ap.add_argument("--out", default="contact_force.png")
+    ap.add_argument("--out", default="fmpy_closed_loop.png")
     ap.add_argument("--plot-from", type=float, default=10.0, help="start of the plot, s (force mode starts at 10 s)")
     a = ap.parse_args()
 

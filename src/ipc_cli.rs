@@ -157,6 +157,10 @@ pub fn node(cmd: &NodeCmd) -> Result<ExitCode> {
 /// `amsim simulate`), 1 if a node failed (the partial log is still written), 130 if
 /// interrupted.
 pub fn run(cmd: &RunCmd) -> Result<ExitCode> {
+    // One process per output directory (a live run's scratch log is not a leftover).
+    let dir = cmd.recover.as_ref().unwrap_or(&cmd.out);
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let _lock = crate::atomic::OutLock::acquire(dir)?;
     if let Some(dir) = &cmd.recover {
         return recover(dir, true);
     }

@@ -3,10 +3,12 @@
 
 #![warn(missing_docs)]
 
+pub mod atomic;
 pub mod bench_cli;
 pub mod csv;
 pub mod ipc_cli;
 pub mod law_arg;
+pub mod plot_decimate;
 pub mod plots;
 pub mod plots_bench;
 pub mod scenario_source;

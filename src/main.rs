@@ -1,8 +1,8 @@
 //! `amsim`: reproduce the CNGFTSM + ESO aerial-manipulator study, run single controllers,
 //! inspect scenarios.
 //!
-//! Exit codes: 0 success; 1 bad input or I/O failure; 3 a run diverged (its partial outputs
-//! are still written).
+//! Exit codes: 0 success; 1 bad input or I/O failure (an output not written: no partial file
+//! is left); 3 a run diverged (its partial outputs are still written).
 
 use amsim::law_arg::LawParser;
 use amsim::scenario_source;
@@ -77,34 +77,63 @@ struct RunArgs {
     /// Override one scenario key, e.g. --set cngftsm.position.lambda=12 (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     overrides: Vec<String>,
-    /// Output directory.
+    /// Output directory (locked while the run writes it).
     #[arg(long, short, default_value = "out")]
     out: PathBuf,
+    /// Write no CSV (metrics, plots and metrics.json are still computed from every row).
+    #[arg(long, conflicts_with = "csv_every")]
+    no_csv: bool,
+    /// Write every N-th row to the CSVs (rows k with k % N = 0); metrics and plots still see
+    /// every row.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+    csv_every: Option<u64>,
 }
 
 fn run_study(args: &RunArgs, kinds: &[ControllerKind]) -> Result<ExitCode> {
     let sc = scenario_source::load(args.scenario.as_deref(), &args.overrides)?;
-    let started = std::time::Instant::now();
-    let outcomes = study::run_all(&sc, kinds);
+    let opts = study::Options {
+        csv: if args.no_csv {
+            study::CsvRows::None
+        } else {
+            study::CsvRows::Every(args.csv_every.unwrap_or(1))
+        },
+        plots: true,
+    };
+    let written = study::run(&args.out, &sc, kinds, &opts)?;
+    let t = &written.timings;
     tracing::info!(
-        elapsed_ms = started.elapsed().as_millis() as u64,
-        "simulated"
+        loops_s = t.loops,
+        csv_tail_s = t.csv_tail,
+        reports_s = t.reports,
+        plots_s = t.plots,
+        "outputs"
     );
-    let table = study::write_outputs(&args.out, &sc, &outcomes)?;
-    print!("{table}");
-    println!("outputs written to {}", args.out.display());
-    for o in &outcomes {
-        if o.log.tilt_guard_hits > 0 {
+    print!("{}", written.table);
+    for o in &written.outcomes {
+        if o.tilt_guard_hits > 0 {
             tracing::warn!(
                 controller = o.kind.name(),
-                hits = o.log.tilt_guard_hits,
+                hits = o.tilt_guard_hits,
                 "cos(phi)cos(theta) fell below the 1e-3 guard"
             );
         }
     }
-    let diverged: Vec<_> = outcomes
+    if !written.failed.is_empty() {
+        for (path, why) in &written.failed {
+            eprintln!("error: {} was not written: {why}", path.display());
+        }
+        eprintln!(
+            "error: {} of the outputs in {} were not written (no partial file is left)",
+            written.failed.len(),
+            args.out.display()
+        );
+        return Ok(ExitCode::FAILURE);
+    }
+    println!("outputs written to {}", args.out.display());
+    let diverged: Vec<_> = written
+        .outcomes
         .iter()
-        .filter_map(|o| o.log.divergence.as_ref().map(|d| (o.kind, d)))
+        .filter_map(|o| o.divergence.as_ref().map(|d| (o.kind, d)))
         .collect();
     for (kind, d) in &diverged {
         eprintln!(
@@ -120,6 +149,12 @@ fn run_study(args: &RunArgs, kinds: &[ControllerKind]) -> Result<ExitCode> {
 }
 
 fn main() -> ExitCode {
+    // A file-size limit (`ulimit -f`) is an I/O error to report (like a full disk), not a
+    // reason to be killed with a half-written file.
+    // SAFETY: setting a signal's disposition to SIG_IGN before any thread exists.
+    unsafe {
+        libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
+    }
     tracing_subscriber::fmt()
         .with_env_filter(
             tracing_subscriber::EnvFilter::try_from_default_env()

@@ -4,22 +4,31 @@
 //!
 //! | file                 | content (paper figure)                                                 |
 //! |----------------------|------------------------------------------------------------------------|
-//! | `positions.png`      | x, y, z against t with the references (Fig. 6a–c)                      |
+//! | `positions.png`      | x in position mode, x's drift in force mode (own panel), y, z against  |
+//! |                      | t with the references (Fig. 6a–c)                                      |
 //! | `positions_zoom.png` | the same, ±0.2 m around the reference (x only while in position mode)  |
 //! | `yz_plane.png`       | the y–z trajectory, full and zoomed ±0.1 m around (y_d, z_d) (Fig. 6d) |
 //! | `attitudes.png`      | φ, θ, ψ with the desired φ_d, θ_d dashed (Fig. 7)                      |
-//! | `force.png`          | contact force F against F_d, and the thrust U1 (Fig. 8)                |
+//! | `force.png`          | F against F_d over the run and in force mode alone, thrust U1 (Fig. 8) |
 //! | `force_zoom.png`     | F against F_d and the error F − F_d, force mode only                   |
 //! | `disturbance.png`    | D_z/m against its ESO estimate, L_φ against its estimate (Fig. 9)      |
 //! | `contact_force.png`  | with a contact surface only: per controller the sensor's F_meas, the   |
-//! |                      | estimate F = m g tan θ and F_d; and F − F_contact (Fig. 14)            |
+//! |                      | estimate F = m g tan θ and F_d; F − F_contact; and the true force at   |
+//! |                      | full scale with its impact peaks (Fig. 14)                             |
+//!
+//! Axes fitted to the data are robust: when a few samples (GFTSM's 800 N approach spike)
+//! would stretch an axis more than four times beyond the central 99 % of the points, the axis
+//! covers those (and the reference lines), and every value beyond an axis — fitted or fixed —
+//! is marked at the border by a triangle in its line's colour with the value written beside it,
+//! with a legend entry saying so. Reference lines are drawn under the runs.
 //!
 //! Each run is drawn in a fixed colour per control law, taken from a palette by the law's position
 //! in `ControllerKind::ALL` (CNGFTSM red, GFTSM blue, CNSM green, CPID orange, IBC purple; other
 //! labels take further colours), the first run on top.
 //! Time series are decimated per bucket of rows keeping the first, last, minimum and maximum
 //! sample (so peaks and chattering envelopes survive), which keeps a full set of plots for five
-//! 50 s runs fast. Non-finite values are skipped (the line is broken there); runs may have
+//! 50 s runs fast; `amsim simulate` hands the rows of [`crate::plot_decimate::Decimator`]
+//! (decimated while the run is produced) instead of the whole run. Non-finite values are skipped (the line is broken there); runs may have
 //! different lengths (a diverged run stops early) and a single run is fine.
 //!
 //! Text uses the embedded DejaVu Sans font (no system fonts are needed), registered once as
@@ -88,8 +97,20 @@ pub fn write_all(
         path: dir.to_path_buf(),
         source,
     })?;
+    write_each(dir, runs, reference)
+        .into_iter()
+        .map(|(_, r)| r)
+        .collect()
+}
+
+/// Write every plot of `runs` into the existing `dir`, in parallel (one thread per figure);
+/// each file with its outcome (a failed one leaves nothing under its name).
+pub fn write_each(
+    dir: &Path,
+    runs: &[Run<'_>],
+    reference: [f64; 3],
+) -> Vec<(PathBuf, Result<PathBuf, PlotError>)> {
     let figures = figures(runs, reference);
-    // The figures are independent: draw and encode them in parallel.
     std::thread::scope(|scope| {
         let handles: Vec<_> = figures
             .iter()
@@ -99,12 +120,14 @@ pub fn write_all(
             .into_iter()
             .zip(&figures)
             .map(|(h, fig)| {
-                h.join().unwrap_or_else(|_| {
+                let path = dir.join(fig.file);
+                let r = h.join().unwrap_or_else(|_| {
                     Err(PlotError::Draw {
-                        path: dir.join(fig.file),
+                        path: path.clone(),
                         message: "the drawing thread panicked".into(),
                     })
-                })
+                });
+                (path, r)
             })
             .collect()
     })
@@ -147,6 +170,8 @@ struct Style {
 enum Glyph {
     Line(Style),
     Cross(RGBColor),
+    /// A value beyond the axis, marked at the border (triangle, value written beside it).
+    Clipped,
 }
 
 /// A line made of disjoint segments (broken at non-finite values).
@@ -293,20 +318,44 @@ fn positions(runs: &[Run<'_>], [x_d, y_d, z_d]: [f64; 3]) -> Figure {
     let (t0, t1) = time_span(runs).unwrap_or((0.0, 1.0));
     let x_end = longest(runs).and_then(position_mode_end).unwrap_or(t1);
     let mut panels = Vec::new();
-    for (caption, y_desc, f, r, end) in [
-        (
-            "(a) x (x_d dashed while in position mode; x is not regulated in force mode)",
+    // The reference first, so that a run on it (CNGFTSM) is drawn over it, not hidden.
+    let with_ref = |r: f64, from: f64, to: f64, f: Field| {
+        let mut lines = vec![hline(r, from, to)];
+        lines.extend(run_lines(runs, f));
+        lines
+    };
+    let force_mode = x_end < t1;
+    let mut a = panel(
+        if force_mode {
+            "(a) x in position mode, against x_d (dashed)"
+        } else {
+            "(a) x against x_d (dashed)"
+        },
+        "x [m]",
+        with_ref(x_d, t0, x_end, |s| s.x),
+    );
+    a.x_range = Some((t0, x_end.max(t0 + 1e-9)));
+    panels.push(a);
+    if force_mode {
+        // In force mode x is not regulated: the wind pushes the arm along the wall.
+        let mut p = panel(
+            "(b) x drift in force mode (not regulated: the tool slides along the wall)",
             "x [m]",
-            (|s: &Sample| s.x) as Field,
-            x_d,
-            x_end,
-        ),
-        ("(b) y", "y [m]", |s: &Sample| s.y, y_d, t1),
-        ("(c) z", "z [m]", |s: &Sample| s.z, z_d, t1),
-    ] {
-        let mut lines = run_lines(runs, f);
-        lines.push(hline(r, t0, end));
-        let mut p = panel(caption, y_desc, lines);
+            run_lines(runs, |s| s.x),
+        );
+        p.x_range = Some((x_end, t1));
+        panels.push(p);
+    }
+    let letters = if force_mode { ["c", "d"] } else { ["b", "c"] };
+    for (letter, (name, y_desc, f, r)) in letters.iter().zip([
+        ("y", "y [m]", (|s: &Sample| s.y) as Field, y_d),
+        ("z", "z [m]", |s: &Sample| s.z, z_d),
+    ]) {
+        let mut p = panel(
+            &format!("({letter}) {name}"),
+            y_desc,
+            with_ref(r, t0, t1, f),
+        );
         p.x_range = Some((t0, t1));
         panels.push(p);
     }
@@ -315,7 +364,7 @@ fn positions(runs: &[Run<'_>], [x_d, y_d, z_d]: [f64; 3]) -> Figure {
     Figure {
         file: "positions.png",
         title: "Position tracking (cf. paper Fig. 6a–c)".into(),
-        grid: (3, 1),
+        grid: (panels.len(), 1),
         panels,
         legend,
     }
@@ -474,24 +523,49 @@ fn attitudes(runs: &[Run<'_>]) -> Figure {
 
 fn force(runs: &[Run<'_>]) -> Figure {
     let span = time_span(runs);
-    let mut lines = run_lines(runs, |s| s.F);
-    if let Some(rows) = longest(runs) {
-        lines.push(Line {
-            segments: time_series(rows, |s| s.F_d),
-            style: REF_STYLE,
-        });
-    }
-    let mut a = panel("(a) contact force F = m g tan θ", "F [N]", lines);
+    let (t0, t1) = span.unwrap_or((0.0, 1.0));
+    let fd_line = |from: f64| -> Vec<Line> {
+        longest(runs)
+            .map(|rows| {
+                let start = rows.partition_point(|s| s.t < from);
+                vec![Line {
+                    segments: time_series(&rows[start..], |s| s.F_d),
+                    style: REF_STYLE,
+                }]
+            })
+            .unwrap_or_default()
+    };
+    let mut lines = fd_line(t0);
+    lines.extend(run_lines(runs, |s| s.F));
+    let mut a = panel("(a) contact force F = m g tan θ, whole run", "F [N]", lines);
     a.x_range = span;
-    let mut b = panel("(b) total thrust U1", "U1 [N]", run_lines(runs, |s| s.U1));
-    b.x_range = span;
+    let mut panels = vec![a];
+    let start = longest(runs)
+        .and_then(position_mode_end)
+        .filter(|&t| t < t1);
+    if let Some(start) = start {
+        // Force mode alone: the regulation to F_d at its own scale.
+        let mut lines = fd_line(start);
+        lines.extend(run_lines(runs, |s| s.F));
+        let mut b = panel("(b) F in force mode, against F_d (dashed)", "F [N]", lines);
+        b.x_range = Some((start, t1));
+        panels.push(b);
+    }
+    let letter = if start.is_some() { "c" } else { "b" };
+    let mut c = panel(
+        &format!("({letter}) total thrust U1"),
+        "U1 [N]",
+        run_lines(runs, |s| s.U1),
+    );
+    c.x_range = span;
+    panels.push(c);
     let mut legend = run_legend(runs);
     legend.push(("desired F_d".into(), Glyph::Line(REF_STYLE)));
     Figure {
         file: "force.png",
         title: "Contact force and thrust (cf. paper Fig. 8)".into(),
-        grid: (2, 1),
-        panels: vec![a, b],
+        grid: (panels.len(), 1),
+        panels,
         legend,
     }
 }
@@ -627,6 +701,21 @@ fn contact_force(runs: &[Run<'_>]) -> Option<Figure> {
     e.x_range = Some((start, end));
     e.y_range = Some((-2.0, 2.0));
     panels.push(e);
+    // The impact peaks the sensor panels clip, at full scale.
+    let mut peaks = panel(
+        "true contact force F_contact, full scale (impact peaks)",
+        "F_contact [N]",
+        run_lines(runs, |s| s.F_contact),
+    );
+    peaks.x_range = Some((start, end));
+    peaks.y_range = Some(padded((
+        0.0,
+        runs.iter()
+            .flat_map(|r| r.rows.iter())
+            .filter(|s| s.t >= start && s.t <= end && s.F_contact.is_finite())
+            .fold(fd_max, |m, s| m.max(s.F_contact)),
+    )));
+    panels.push(peaks);
     let rows_n = panels.len().div_ceil(2);
     let mut legend = run_legend(runs);
     legend.push(("F = m g tan θ".into(), Glyph::Line(ESTIMATE_STYLE)));
@@ -902,10 +991,17 @@ fn render(dir: &Path, fig: &Figure) -> Result<PathBuf, PlotError> {
     if !ensure_font() {
         return Err(PlotError::Font { path });
     }
-    draw_figure(&path, fig).map_err(|e| PlotError::Draw {
-        path: path.clone(),
-        message: e.to_string(),
-    })?;
+    // Drawn under a temporary name and renamed when complete: a failure (a full disk) leaves
+    // no partial PNG under the final name.
+    let tmp = crate::atomic::temp_name(&path);
+    let drawn = draw_figure(&tmp, fig).and_then(|()| Ok(std::fs::rename(&tmp, &path)?));
+    if let Err(e) = drawn {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(PlotError::Draw {
+            path,
+            message: e.to_string(),
+        });
+    }
     Ok(path)
 }
 
@@ -923,10 +1019,20 @@ fn draw_on(root: &Area<'_>, fig: &Figure) -> DrawResult {
         .margin(12, 4, 4, 4)
         .titled(&fig.title, (FONT, 30).into_font().style(FontStyle::Bold))?;
     let (charts, legend) = body.split_horizontally(WIDTH - LEGEND_WIDTH);
+    let mut any_clipped = false;
     for (p, area) in fig.panels.iter().zip(charts.split_evenly(fig.grid).iter()) {
+        let xr = sane(p.x_range.or_else(|| data_range(p, |q| q.0).map(padded)));
+        any_clipped |= !clipped_peaks(p, xr, y_range_of(p, xr)).is_empty();
         draw_panel(area, p)?;
     }
-    draw_legend(&legend, &fig.legend)?;
+    let mut entries = fig.legend.clone();
+    if any_clipped {
+        entries.push((
+            "beyond the axis:\nvalue at the border\n(line's colour)".into(),
+            Glyph::Clipped,
+        ));
+    }
+    draw_legend(&legend, &entries)?;
     Ok(())
 }
 
@@ -938,9 +1044,107 @@ fn shape(s: Style) -> ShapeStyle {
     }
 }
 
+/// The y range a panel is drawn with: its fixed one, or the data's — robust: when a few
+/// samples (a spike, an approach transient) stretch the range more than [`SPIKE_STRETCH`]
+/// times beyond where 99 % of the points lie, the axis covers those and the reference lines,
+/// and the clipped extremes are marked ([`clipped_peaks`]).
+fn y_range_of(p: &Panel, xr: (f64, f64)) -> (f64, f64) {
+    if let Some(r) = p.y_range {
+        return sane(Some(r));
+    }
+    let mut ys: Vec<f64> = p
+        .lines
+        .iter()
+        .filter(|l| !is_reference(l))
+        .flat_map(|l| l.segments.iter().flatten())
+        .filter(|q| q.0 >= xr.0 && q.0 <= xr.1 && q.1.is_finite())
+        .map(|q| q.1)
+        .collect();
+    let refs = p
+        .lines
+        .iter()
+        .filter(|l| is_reference(l))
+        .flat_map(|l| l.segments.iter().flatten())
+        .map(|q| q.1)
+        .chain(p.markers.iter().map(|(q, _)| q.1))
+        .filter(|v| v.is_finite());
+    if ys.len() < 20 {
+        ys.extend(refs);
+        return sane(
+            ys.iter()
+                .fold(None, |r: Option<(f64, f64)>, &v| {
+                    Some(r.map_or((v, v), |(a, b)| (a.min(v), b.max(v))))
+                })
+                .map(padded),
+        );
+    }
+    ys.sort_by(f64::total_cmp);
+    let q = |f: f64| ys[((ys.len() - 1) as f64 * f).round() as usize];
+    let (lo, hi) = (q(0.005), q(0.995));
+    let (min, max) = (ys[0], ys[ys.len() - 1]);
+    let core = (hi - lo).max(1e-9 * hi.abs().max(lo.abs()).max(1.0));
+    let (mut a, mut b) = if max - min > SPIKE_STRETCH * core {
+        (lo, hi)
+    } else {
+        (min, max)
+    };
+    for v in refs {
+        a = a.min(v);
+        b = b.max(v);
+    }
+    sane(Some(padded((a, b))))
+}
+
+/// How far (in multiples of the central 99 %) the extremes may stretch a fitted axis.
+const SPIKE_STRETCH: f64 = 4.0;
+
+/// A reference line (dashed black): always inside the axis, never clipped as a peak.
+fn is_reference(l: &Line) -> bool {
+    l.style.dashed && l.style.color == BLACK
+}
+
+/// Per line, its largest value above the axis and its smallest below (within the x range):
+/// (t, value, above?, colour).
+fn clipped_peaks(p: &Panel, xr: (f64, f64), yr: (f64, f64)) -> Vec<(f64, f64, bool, RGBColor)> {
+    let mut out = Vec::new();
+    for l in p.lines.iter().filter(|l| !is_reference(l)) {
+        let pts = l
+            .segments
+            .iter()
+            .flatten()
+            .filter(|q| q.0 >= xr.0 && q.0 <= xr.1 && q.1.is_finite());
+        let (mut top, mut bottom): (Option<Pt>, Option<Pt>) = (None, None);
+        for &q in pts {
+            if q.1 > yr.1 && top.is_none_or(|t| q.1 > t.1) {
+                top = Some(q);
+            }
+            if q.1 < yr.0 && bottom.is_none_or(|b| q.1 < b.1) {
+                bottom = Some(q);
+            }
+        }
+        out.extend(top.map(|q| (q.0, q.1, true, l.style.color)));
+        out.extend(bottom.map(|q| (q.0, q.1, false, l.style.color)));
+    }
+    out
+}
+
+/// A value for a peak label: three significant digits.
+fn peak_label(v: f64) -> String {
+    let m = v.abs();
+    if m >= 1e5 || (m < 1e-2 && m > 0.0) {
+        format!("{v:.2e}")
+    } else if m >= 100.0 {
+        format!("{v:.0}")
+    } else if m >= 10.0 {
+        format!("{v:.1}")
+    } else {
+        format!("{v:.2}")
+    }
+}
+
 fn draw_panel(area: &Area<'_>, p: &Panel) -> DrawResult {
     let xr = sane(p.x_range.or_else(|| data_range(p, |q| q.0).map(padded)));
-    let yr = sane(p.y_range.or_else(|| data_range(p, |q| q.1).map(padded)));
+    let yr = y_range_of(p, xr);
     let mut chart = ChartBuilder::on(area)
         .caption(&p.caption, (FONT, 20))
         .margin(6)
@@ -980,6 +1184,24 @@ fn draw_panel(area: &Area<'_>, p: &Panel) -> DrawResult {
         let inside = pt.0 >= xr.0 && pt.0 <= xr.1 && pt.1 >= yr.0 && pt.1 <= yr.1;
         inside.then(|| Cross::new(pt, 9, c.stroke_width(3)))
     }))?;
+    // Values beyond the axis: a triangle at the border and the value beside it.
+    let text = TextStyle::from((FONT, 14).into_font());
+    for (t, v, above, c) in clipped_peaks(p, xr, yr) {
+        let y = if above { yr.1 } else { yr.0 };
+        let (tip, base) = if above { (-1, 1) } else { (1, -1) };
+        chart.draw_series(std::iter::once(
+            EmptyElement::at((t, y))
+                + Polygon::new(
+                    vec![(0, 10 * tip), (-6, 2 * base), (6, 2 * base)],
+                    c.filled(),
+                )
+                + Text::new(
+                    peak_label(v),
+                    (8, if above { 2 } else { -16 }),
+                    text.clone(),
+                ),
+        ))?;
+    }
     Ok(())
 }
 
@@ -1015,6 +1237,13 @@ fn draw_legend(area: &Area<'_>, entries: &[(String, Glyph)]) -> DrawResult {
             }
             Glyph::Line(s) => area.draw(&PathElement::new([(x0, y), (x1, y)], shape(s)))?,
             Glyph::Cross(c) => area.draw(&Cross::new(((x0 + x1) / 2, y), 9, c.stroke_width(3)))?,
+            Glyph::Clipped => {
+                let x = (x0 + x1) / 2;
+                area.draw(&Polygon::new(
+                    vec![(x, y - 9), (x - 6, y + 3), (x + 6, y + 3)],
+                    RGBColor(90, 90, 90).filled(),
+                ))?
+            }
         }
         for (k, part) in label.split('\n').enumerate() {
             area.draw(&Text::new(part.to_string(), (tx, y + 22 * k as i32), &text))?;

@@ -15,6 +15,7 @@ pub mod discretize;
 pub mod gains;
 pub mod law;
 pub mod metrics;
+pub mod metrics_stream;
 pub mod observer;
 pub mod options;
 pub mod reference;

@@ -181,6 +181,14 @@ fn error_scatter(
                 )
                 .map_err(|e| e.to_string())?;
         }
+        if results.iter().any(|r| !fy(r).is_finite()) {
+            // The crosses' legend entry (their colour is the controller's).
+            chart
+                .draw_series(std::iter::empty::<Cross<(f64, f64), i32>>())
+                .map_err(|e| e.to_string())?
+                .label("diverged (drawn at the top)")
+                .legend(|(x, y)| Cross::new((x + 10, y), 5, BLACK.stroke_width(2)));
+        }
         chart
             .configure_series_labels()
             .background_style(WHITE.mix(0.8))

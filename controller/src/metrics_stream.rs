@@ -1,0 +1,526 @@
+//! The metrics of MODEL.md §8 computed while a run is produced: [`MetricsStream`] takes one
+//! row at a time and holds only running maxima, sums and a bounded history, so memory does not
+//! grow with the run and the cost per row is constant.
+//!
+//! Every quantity is folded in the same order as the whole-run definitions of
+//! [`crate::metrics`] (running `max`, sequential sums from −0.0 like `Iterator::sum`), so the
+//! result is bit for bit the one a pass over the stored rows gives; the test
+//! `controller/tests/metrics_stream.rs` checks this against the brute-force definitions on
+//! the paper and wall runs of every controller.
+//!
+//! The estimation delay (`best_delay`) is a bounded-lag least-squares fit: for each whole-sample
+//! lag τ ≤ `max_delay` it keeps the running sum of (est(t) − truth(t − τ))² over the late stable
+//! window, with the last `max_delay / h` truth values in a ring. Per row that is one pass over
+//! the lags with independent accumulators (which the compiler vectorises); the brute-force
+//! search it replaces summed every lag over the whole window afterwards, one dependent addition
+//! at a time, and needed the whole run in memory.
+
+use crate::contact_metrics::ContactMetrics;
+use crate::maths;
+use crate::metrics::{
+    Figure10, ForceMetrics, Metrics, MetricsConfig, ObserverMetrics, PerStage, SettleTimes,
+};
+use crate::sample::Sample;
+
+/// A half-open time window `[start, end)`.
+#[derive(Debug, Clone, Copy)]
+struct Window(f64, f64);
+
+impl Window {
+    fn contains(self, t: f64) -> bool {
+        t >= self.0 && t < self.1
+    }
+}
+
+/// max of a value over a window, from 0 (`fold(0.0, f64::max)`).
+#[derive(Debug, Clone, Copy)]
+struct MaxIn {
+    w: Window,
+    v: f64,
+}
+
+impl MaxIn {
+    fn new(w: Window) -> Self {
+        Self { w, v: 0.0 }
+    }
+    #[inline]
+    fn push(&mut self, t: f64, v: f64) {
+        if self.w.contains(t) {
+            self.v = self.v.max(v);
+        }
+    }
+}
+
+/// Running minimum and maximum over a window (half their difference is the "stability").
+#[derive(Debug, Clone, Copy)]
+struct RangeIn {
+    w: Window,
+    lo: f64,
+    hi: f64,
+}
+
+impl RangeIn {
+    fn new(w: Window) -> Self {
+        Self {
+            w,
+            lo: f64::INFINITY,
+            hi: f64::NEG_INFINITY,
+        }
+    }
+    #[inline]
+    fn push(&mut self, t: f64, v: f64) {
+        if self.w.contains(t) {
+            self.lo = self.lo.min(v);
+            self.hi = self.hi.max(v);
+        }
+    }
+    fn half_peak_to_peak(&self) -> f64 {
+        if self.lo.is_finite() && self.hi.is_finite() {
+            0.5 * (self.hi - self.lo)
+        } else {
+            0.0
+        }
+    }
+}
+
+/// The time of the first row after the last "bad" row (the first row if none was bad; `None`
+/// if the last row was bad or there was no row).
+#[derive(Debug, Clone, Copy, Default)]
+struct FirstAfterLast {
+    first: Option<f64>,
+    any_bad: bool,
+    after: Option<f64>,
+}
+
+impl FirstAfterLast {
+    #[inline]
+    fn push(&mut self, t: f64, bad: bool) {
+        if self.first.is_none() {
+            self.first = Some(t);
+        }
+        if bad {
+            self.any_bad = true;
+            self.after = None;
+        } else if self.any_bad && self.after.is_none() {
+            self.after = Some(t);
+        }
+    }
+    fn result(&self) -> Option<f64> {
+        if self.any_bad {
+            self.after
+        } else {
+            self.first
+        }
+    }
+}
+
+/// Whether `err` is outside `band` (NaN counts as outside).
+fn out_of_band(err: f64, band: f64) -> bool {
+    err.is_nan() || err > band
+}
+
+/// The delay τ in [0, max] (whole samples) minimising Σ (est(t) − truth(t − τ))² over the
+/// window from `start` on, the lag limited to the rows before the window's first.
+#[derive(Debug, Clone)]
+struct DelayFit {
+    start: f64,
+    /// Lags searched at most (`round(max / h)`).
+    lags: usize,
+    /// The last `lags + 1` truth values, written twice (`ring[p]` and `ring[p + cap]`) so that
+    /// `ring[p..p + cap]` is always the history oldest first, as one slice.
+    ring: Vec<f64>,
+    pos: usize,
+    /// Rows seen so far.
+    rows: usize,
+    /// Set at the window's first row: lags actually searched (`lags` or fewer if the window
+    /// starts earlier in the run).
+    max_shift: Option<usize>,
+    /// `sse[j]` is the sum for the lag `cap − 1 − j` (reversed so that it runs along `ring`).
+    sse: Vec<f64>,
+}
+
+impl DelayFit {
+    fn new(start: f64, lags: usize) -> Self {
+        let cap = lags + 1;
+        Self {
+            start,
+            lags,
+            ring: vec![0.0; 2 * cap],
+            pos: 0,
+            rows: 0,
+            max_shift: None,
+            sse: vec![-0.0; cap],
+        }
+    }
+
+    #[inline]
+    fn push(&mut self, t: f64, est: f64, truth: f64) {
+        let cap = self.lags + 1;
+        self.ring[self.pos] = truth;
+        self.ring[self.pos + cap] = truth;
+        self.pos = if self.pos + 1 == cap { 0 } else { self.pos + 1 };
+        let index = self.rows;
+        self.rows += 1;
+        if t < self.start {
+            return;
+        }
+        let max_shift = *self.max_shift.get_or_insert(self.lags.min(index));
+        // History oldest first; its last element is truth at this row (lag 0).
+        let hist = &self.ring[self.pos..self.pos + cap];
+        let from = cap - 1 - max_shift;
+        for (s, &tr) in self.sse[from..].iter_mut().zip(&hist[from..]) {
+            let d = est - tr;
+            *s += d * d;
+        }
+    }
+
+    /// The fitted delay, s (0 if the window was never reached).
+    fn delay(&self, h: f64) -> f64 {
+        let Some(max_shift) = self.max_shift else {
+            return 0.0;
+        };
+        let cap = self.lags + 1;
+        let mut best = (f64::INFINITY, 0usize);
+        for shift in 0..=max_shift {
+            let sse = self.sse[cap - 1 - shift];
+            if sse < best.0 {
+                best = (sse, shift);
+            }
+        }
+        best.1 as f64 * h
+    }
+}
+
+/// The contact metrics' running parts ([`crate::contact_metrics::compute`]).
+#[derive(Debug, Clone)]
+struct ContactStream {
+    window: Window,
+    any_reading: bool,
+    first_touch: Option<f64>,
+    peak_contact: f64,
+    max_error_measured: f64,
+    max_error_true: f64,
+    max_error_estimate: f64,
+    sum_sq_error_measured: f64,
+    sum_bias: f64,
+    max_estimate_vs_true: f64,
+    max_relative_error_measured: f64,
+    in_window: u64,
+    samples_without_contact: u64,
+}
+
+impl ContactStream {
+    fn new([a, b]: [f64; 2]) -> Self {
+        Self {
+            window: Window(a, b),
+            any_reading: false,
+            first_touch: None,
+            peak_contact: 0.0,
+            max_error_measured: 0.0,
+            max_error_true: 0.0,
+            max_error_estimate: 0.0,
+            sum_sq_error_measured: -0.0,
+            sum_bias: -0.0,
+            max_estimate_vs_true: 0.0,
+            max_relative_error_measured: 0.0,
+            in_window: 0,
+            samples_without_contact: 0,
+        }
+    }
+
+    #[inline]
+    fn push(&mut self, r: &Sample) {
+        if !(r.F_contact == 0.0 && r.F_meas == 0.0) {
+            self.any_reading = true;
+        }
+        if self.first_touch.is_none() && r.F_contact > 0.0 {
+            self.first_touch = Some(r.t);
+        }
+        self.peak_contact = self.peak_contact.max(r.F_contact);
+        if !self.window.contains(r.t) {
+            return;
+        }
+        self.in_window += 1;
+        self.max_error_measured = self.max_error_measured.max((r.F_meas - r.F_d).abs());
+        self.max_error_true = self.max_error_true.max((r.F_contact - r.F_d).abs());
+        self.max_error_estimate = self.max_error_estimate.max((r.F - r.F_d).abs());
+        self.sum_sq_error_measured += maths::powi(r.F_meas - r.F_d, 2);
+        self.sum_bias += r.F - r.F_contact;
+        self.max_estimate_vs_true = self.max_estimate_vs_true.max((r.F - r.F_contact).abs());
+        let rel = if r.F_d == 0.0 {
+            0.0
+        } else {
+            ((r.F_meas - r.F_d) / r.F_d).abs()
+        };
+        self.max_relative_error_measured = self.max_relative_error_measured.max(rel);
+        if r.F_contact <= 0.0 {
+            self.samples_without_contact += 1;
+        }
+    }
+
+    fn finish(&self) -> Option<ContactMetrics> {
+        if !self.any_reading {
+            return None;
+        }
+        let n = self.in_window.max(1) as f64;
+        Some(ContactMetrics {
+            window: [self.window.0, self.window.1],
+            first_touch: self.first_touch,
+            peak_contact: self.peak_contact,
+            max_error_measured: self.max_error_measured,
+            max_error_true: self.max_error_true,
+            max_error_estimate: self.max_error_estimate,
+            rms_error_measured: (self.sum_sq_error_measured / n).sqrt(),
+            estimate_bias: self.sum_bias / n,
+            max_estimate_vs_true: self.max_estimate_vs_true,
+            max_relative_error_measured: self.max_relative_error_measured,
+            samples_without_contact: self.samples_without_contact,
+        })
+    }
+}
+
+/// Settle accumulators of one band: x, y, z and the 3-D norm.
+#[derive(Debug, Clone, Copy)]
+struct SettleStream {
+    band: f64,
+    channels: [FirstAfterLast; 4],
+}
+
+/// A window's maxima (stage windows: approach, tracking, stable, late stable).
+#[derive(Debug, Clone, Copy)]
+struct Stages {
+    approach: MaxIn,
+    tracking: MaxIn,
+    stable: MaxIn,
+    stable_late: MaxIn,
+}
+
+impl Stages {
+    fn new(cfg: &MetricsConfig) -> Self {
+        Self {
+            approach: MaxIn::new(Window(cfg.approach_start, cfg.tracking_start)),
+            tracking: MaxIn::new(Window(cfg.tracking_start, cfg.stable_start)),
+            stable: MaxIn::new(Window(cfg.stable_start, f64::INFINITY)),
+            stable_late: MaxIn::new(Window(cfg.stable_late_start, f64::INFINITY)),
+        }
+    }
+    #[inline]
+    fn push(&mut self, t: f64, v: f64) {
+        self.approach.push(t, v);
+        self.tracking.push(t, v);
+        self.stable.push(t, v);
+        self.stable_late.push(t, v);
+    }
+}
+
+/// The metrics of one run, accumulated row by row ([`Self::push`]) and read at the end
+/// ([`Self::finish`]). Equal bit for bit to [`crate::metrics::compute`] over the same rows.
+///
+/// The stable windows end at the run's end (last row + h), which every row is before; memory
+/// is constant: two rings of `max_delay / h + 1` values for each of the six delay fits.
+#[derive(Debug, Clone)]
+pub struct MetricsStream {
+    cfg: MetricsConfig,
+    ref_pos: [f64; 3],
+    h: f64,
+    last_t: Option<f64>,
+    settle: Vec<SettleStream>,
+    rho_3d_approach: MaxIn,
+    rho_yz: Stages,
+    force_settle: FirstAfterLast,
+    force_err: Stages,
+    ey: Stages,
+    y_range: [RangeIn; 4],
+    d_err: [Stages; 3],
+    l_err: [Stages; 3],
+    delay_d: [DelayFit; 3],
+    delay_l: [DelayFit; 3],
+    contact: ContactStream,
+}
+
+impl MetricsStream {
+    /// An empty accumulator for a run with sample period `h` and position references
+    /// `ref_pos` = (x_d, y_d, z_d).
+    pub fn new(cfg: &MetricsConfig, ref_pos: [f64; 3], h: f64) -> Self {
+        // A lag count that fits in memory whatever the (validated, finite) settings: at most
+        // the whole run would be searched anyway, and 10⁶ lags is 16 MB per channel.
+        let lags_f = (cfg.max_delay / h).round();
+        let lags = if lags_f.is_finite() && lags_f > 0.0 {
+            lags_f.min(1e6) as usize
+        } else {
+            0
+        };
+        let fit = || DelayFit::new(cfg.stable_late_start, lags);
+        let stages = Stages::new(cfg);
+        Self {
+            cfg: cfg.clone(),
+            ref_pos,
+            h,
+            last_t: None,
+            settle: cfg
+                .settle_bands
+                .iter()
+                .map(|&band| SettleStream {
+                    band,
+                    channels: [FirstAfterLast::default(); 4],
+                })
+                .collect(),
+            rho_3d_approach: stages.approach,
+            rho_yz: stages,
+            force_settle: FirstAfterLast::default(),
+            force_err: stages,
+            ey: stages,
+            y_range: [
+                RangeIn::new(Window(cfg.approach_start, cfg.tracking_start)),
+                RangeIn::new(Window(cfg.tracking_start, cfg.stable_start)),
+                RangeIn::new(Window(cfg.stable_start, f64::INFINITY)),
+                RangeIn::new(Window(cfg.stable_late_start, f64::INFINITY)),
+            ],
+            d_err: [stages; 3],
+            l_err: [stages; 3],
+            delay_d: [fit(), fit(), fit()],
+            delay_l: [fit(), fit(), fit()],
+            contact: ContactStream::new(cfg.contact_window),
+        }
+    }
+
+    /// Fold in the next row (rows in time order).
+    #[inline]
+    pub fn push(&mut self, r: &Sample) {
+        let t = r.t;
+        self.last_t = Some(t);
+        let [xd, yd, zd] = self.ref_pos;
+        let e3 =
+            (maths::powi(r.x - xd, 2) + maths::powi(r.y - yd, 2) + maths::powi(r.z - zd, 2)).sqrt();
+        let eyz = (maths::powi(r.y - yd, 2) + maths::powi(r.z - zd, 2)).sqrt();
+        let ey = (r.y - yd).abs();
+        if t < self.cfg.tracking_start {
+            let errs = [(r.x - xd).abs(), ey, (r.z - zd).abs(), e3];
+            for s in &mut self.settle {
+                for (c, e) in s.channels.iter_mut().zip(errs) {
+                    c.push(t, out_of_band(e, s.band));
+                }
+            }
+        }
+        self.rho_3d_approach.push(t, e3);
+        self.rho_yz.push(t, eyz);
+
+        let ferr = (r.F - r.F_d).abs();
+        if t >= self.cfg.tracking_start {
+            self.force_settle
+                .push(t, out_of_band(ferr, self.cfg.force_tolerance * r.F_d.abs()));
+        }
+        self.force_err.push(t, ferr);
+        self.ey.push(t, ey);
+        for y in &mut self.y_range {
+            y.push(t, r.y);
+        }
+
+        let d = [
+            (r.Dhat_x_m, r.Dx_m),
+            (r.Dhat_y_m, r.Dy_m),
+            (r.Dhat_z_m, r.Dz_m),
+        ];
+        let l = [
+            (r.Lhat_phi, r.L_phi),
+            (r.Lhat_theta, r.L_theta),
+            (r.Lhat_psi, r.L_psi),
+        ];
+        for (i, (e, tr)) in d.into_iter().enumerate() {
+            self.d_err[i].push(t, (e - tr).abs());
+            self.delay_d[i].push(t, e, tr);
+        }
+        for (i, (e, tr)) in l.into_iter().enumerate() {
+            self.l_err[i].push(t, (e - tr).abs());
+            self.delay_l[i].push(t, e, tr);
+        }
+        self.contact.push(r);
+    }
+
+    /// The metrics of the rows pushed so far.
+    pub fn finish(&self) -> Metrics {
+        let l = self.cfg.arm_length;
+        let settle: Vec<SettleTimes> = self
+            .settle
+            .iter()
+            .map(|s| SettleTimes {
+                band: s.band,
+                x: s.channels[0].result(),
+                y: s.channels[1].result(),
+                z: s.channels[2].result(),
+                xyz: s.channels[3].result(),
+            })
+            .collect();
+        let rho_max = PerStage {
+            approach: self.rho_3d_approach.v / l,
+            tracking: self.rho_yz.tracking.v / l,
+            stable: self.rho_yz.stable.v / l,
+            stable_late: self.rho_yz.stable_late.v / l,
+        };
+        let force = ForceMetrics {
+            settle_time: self.force_settle.result(),
+            max_error_tracking: self.force_err.tracking.v,
+            max_error_stable: self.force_err.stable.v,
+            max_error_stable_late: self.force_err.stable_late.v,
+        };
+        let (aa, at) = (self.ey.approach.v, self.ey.tracking.v);
+        let [ya, yt, ys, ysl] = self.y_range.map(|r| r.half_peak_to_peak());
+        let figure10_y = Figure10 {
+            convergence: settle.first().and_then(|s| s.y),
+            anti_interference: (aa + at + self.ey.stable.v) / 3.0,
+            anti_interference_late: (aa + at + self.ey.stable_late.v) / 3.0,
+            stability: (ya + yt + ys) / 3.0,
+            stability_late: (ya + yt + ysl) / 3.0,
+        };
+        let h = self.h;
+        let observer = ObserverMetrics {
+            max_error_d_stable: self.d_err.map(|s| s.stable.v),
+            max_error_d_stable_late: self.d_err.map(|s| s.stable_late.v),
+            max_error_l_stable: self.l_err.map(|s| s.stable.v),
+            max_error_l_stable_late: self.l_err.map(|s| s.stable_late.v),
+            delay_d: std::array::from_fn(|i| self.delay_d[i].delay(h)),
+            delay_l: std::array::from_fn(|i| self.delay_l[i].delay(h)),
+        };
+        Metrics {
+            settle,
+            rho_max,
+            force,
+            figure10_y,
+            observer,
+            contact: self.contact.finish(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn first_after_last_matches_its_definition() {
+        let run = |bad: &[bool]| {
+            let mut f = FirstAfterLast::default();
+            for (i, &b) in bad.iter().enumerate() {
+                f.push(i as f64, b);
+            }
+            f.result()
+        };
+        assert_eq!(run(&[]), None);
+        assert_eq!(run(&[false, false]), Some(0.0));
+        assert_eq!(run(&[true, false, true, false, false]), Some(3.0));
+        assert_eq!(run(&[false, true]), None);
+    }
+
+    #[test]
+    fn the_delay_fit_is_limited_to_the_rows_before_the_window() {
+        // The window starts at row 2: only lags 0..=2 exist; the truth is est shifted by 3,
+        // so the best available lag is the largest one.
+        let mut f = DelayFit::new(2.0, 10);
+        for k in 0..40 {
+            let t = k as f64;
+            f.push(t, t - 3.0, t);
+        }
+        assert_eq!(f.max_shift, Some(2));
+        assert_eq!(f.delay(1.0), 2.0);
+    }
+}

@@ -1,0 +1,295 @@
+//! Outputs that are complete or absent, and output directories one process at a time.
+//!
+//! - [`AtomicFile`]: a file written under a temporary name beside its final one
+//!   (`.STEM.tmp-PID.EXT`) and renamed over it only when [`AtomicFile::commit`] succeeds; dropped
+//!   without a commit (an error, a panic), the temporary is removed. A full disk therefore
+//!   leaves the previous file (or none), never a CSV cut mid-row or a 0-byte PNG under the
+//!   final name.
+//! - [`OutLock`]: `.amsim.lock` in an output directory, created exclusively and holding the
+//!   owner's pid. A second process that wants the directory while the owner lives is refused
+//!   with that pid; a lock whose owner is gone (killed) is taken over.
+//! - [`free_bytes`]: the space left for an unprivileged writer on the directory's file system.
+
+use std::fs::File;
+use std::io::{self, Write};
+use std::path::{Path, PathBuf};
+
+/// A file that appears under its final name only once complete.
+#[derive(Debug)]
+pub struct AtomicFile {
+    dest: PathBuf,
+    tmp: PathBuf,
+    file: Option<io::BufWriter<File>>,
+}
+
+/// The temporary name used for `dest`: `.STEM.tmp-PID.EXT` in the same directory (so the
+/// rename stays on one file system, and writers that pick a format by extension still see it).
+pub fn temp_name(dest: &Path) -> PathBuf {
+    let stem = dest
+        .file_stem()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let ext = dest
+        .extension()
+        .map(|e| format!(".{}", e.to_string_lossy()))
+        .unwrap_or_default();
+    dest.with_file_name(format!(".{stem}.tmp-{}{ext}", std::process::id()))
+}
+
+impl AtomicFile {
+    /// Start writing `dest` (its temporary is created or truncated).
+    pub fn create(dest: &Path) -> io::Result<Self> {
+        let tmp = temp_name(dest);
+        let file = File::create(&tmp)?;
+        Ok(Self {
+            dest: dest.to_path_buf(),
+            tmp,
+            file: Some(io::BufWriter::with_capacity(1 << 20, file)),
+        })
+    }
+
+    /// The final path.
+    pub fn dest(&self) -> &Path {
+        &self.dest
+    }
+
+    /// Flush and rename the temporary over the final name. On failure the temporary is
+    /// removed and the final name is untouched.
+    pub fn commit(mut self) -> io::Result<()> {
+        let w = self.file.take().expect("committed once");
+        let file = w.into_inner().map_err(io::IntoInnerError::into_error)?;
+        drop(file);
+        std::fs::rename(&self.tmp, &self.dest)
+        // On an error `self` drops here and removes the temporary.
+    }
+}
+
+impl Write for AtomicFile {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        self.file.as_mut().expect("not committed").write(buf)
+    }
+    fn write_all(&mut self, buf: &[u8]) -> io::Result<()> {
+        self.file.as_mut().expect("not committed").write_all(buf)
+    }
+    fn flush(&mut self) -> io::Result<()> {
+        self.file.as_mut().expect("not committed").flush()
+    }
+}
+
+impl Drop for AtomicFile {
+    fn drop(&mut self) {
+        // After a successful commit the temporary no longer exists (renamed); otherwise remove
+        // what was written.
+        drop(self.file.take());
+        let _ = std::fs::remove_file(&self.tmp);
+    }
+}
+
+/// Write `bytes` to `dest` atomically.
+pub fn write(dest: &Path, bytes: &[u8]) -> io::Result<()> {
+    let mut f = AtomicFile::create(dest)?;
+    f.write_all(bytes)?;
+    f.commit()
+}
+
+/// Name of the lock file in an output directory.
+pub const LOCK_FILE: &str = ".amsim.lock";
+
+/// Exclusive use of an output directory by this process (released on drop).
+#[derive(Debug)]
+pub struct OutLock {
+    path: PathBuf,
+}
+
+/// Why an output directory could not be locked.
+#[derive(Debug, thiserror::Error)]
+pub enum LockError {
+    /// A live process holds it.
+    #[error(
+        "{dir} is in use by another amsim process (pid {pid}; lock file {lock}): wait for it \
+         to finish or choose another --out",
+        dir = dir.display(),
+        lock = lock.display()
+    )]
+    Held {
+        /// The directory.
+        dir: PathBuf,
+        /// The holder's pid.
+        pid: u32,
+        /// The lock file.
+        lock: PathBuf,
+    },
+    /// The lock file could not be created or read.
+    #[error("cannot lock {}: {source}", path.display())]
+    Io {
+        /// The lock file.
+        path: PathBuf,
+        /// The cause.
+        source: io::Error,
+    },
+}
+
+/// Whether process `pid` exists (Linux: `/proc/PID`).
+fn alive(pid: u32) -> bool {
+    Path::new(&format!("/proc/{pid}")).exists()
+}
+
+impl OutLock {
+    /// Lock `dir` (which must exist) for this process. A lock left by a process that no
+    /// longer exists is taken over; one of a live process is refused with its pid.
+    pub fn acquire(dir: &Path) -> Result<Self, LockError> {
+        let path = dir.join(LOCK_FILE);
+        let io_err = |source| LockError::Io {
+            path: path.clone(),
+            source,
+        };
+        let me = std::process::id();
+        // Two attempts: the second after removing a stale lock.
+        for _ in 0..2 {
+            match std::fs::OpenOptions::new()
+                .write(true)
+                .create_new(true)
+                .open(&path)
+            {
+                Ok(mut f) => {
+                    f.write_all(format!("{me}\n").as_bytes()).map_err(io_err)?;
+                    return Ok(Self { path });
+                }
+                Err(e) if e.kind() == io::ErrorKind::AlreadyExists => {
+                    let text = match std::fs::read_to_string(&path) {
+                        Ok(t) => t,
+                        // Removed between our create and read: try again.
+                        Err(e) if e.kind() == io::ErrorKind::NotFound => continue,
+                        Err(e) => return Err(io_err(e)),
+                    };
+                    match text.trim().parse::<u32>() {
+                        Ok(pid) if pid != me && alive(pid) => {
+                            return Err(LockError::Held {
+                                dir: dir.to_path_buf(),
+                                pid,
+                                lock: path.clone(),
+                            })
+                        }
+                        // A dead owner, our own pid (a lock this process leaked), or a file
+                        // cut short by a crash between create and write: stale.
+                        _ => match std::fs::remove_file(&path) {
+                            Ok(()) => {}
+                            Err(e) if e.kind() == io::ErrorKind::NotFound => {}
+                            Err(e) => return Err(io_err(e)),
+                        },
+                    }
+                }
+                Err(e) => return Err(io_err(e)),
+            }
+        }
+        // Another process took the stale lock between our removal and our create.
+        let pid = std::fs::read_to_string(&path)
+            .ok()
+            .and_then(|t| t.trim().parse().ok())
+            .unwrap_or(0);
+        Err(LockError::Held {
+            dir: dir.to_path_buf(),
+            pid,
+            lock: path,
+        })
+    }
+}
+
+impl Drop for OutLock {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.path);
+    }
+}
+
+/// Bytes an unprivileged process can still write on the file system of `dir`.
+pub fn free_bytes(dir: &Path) -> io::Result<u64> {
+    use std::os::unix::ffi::OsStrExt;
+    let c = std::ffi::CString::new(dir.as_os_str().as_bytes())
+        .map_err(|e| io::Error::new(io::ErrorKind::InvalidInput, e))?;
+    // SAFETY: `c` is a valid NUL-terminated path and `st` a properly sized out-parameter.
+    let mut st: libc::statvfs = unsafe { std::mem::zeroed() };
+    if unsafe { libc::statvfs(c.as_ptr(), &mut st) } != 0 {
+        return Err(io::Error::last_os_error());
+    }
+    #[allow(clippy::unnecessary_cast)]
+    Ok((st.f_bavail as u64).saturating_mul(st.f_frsize as u64))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn temp_dir(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("amsim-atomic-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    fn names(dir: &Path) -> Vec<String> {
+        let mut v: Vec<String> = std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    }
+
+    #[test]
+    fn a_file_appears_only_when_committed_and_a_dropped_one_leaves_nothing() {
+        let dir = temp_dir("commit");
+        let dest = dir.join("a.csv");
+        let mut f = AtomicFile::create(&dest).unwrap();
+        f.write_all(b"half a ro").unwrap();
+        assert!(!dest.exists());
+        drop(f);
+        assert!(names(&dir).is_empty(), "{:?}", names(&dir));
+        std::fs::write(&dest, b"old").unwrap();
+        let mut f = AtomicFile::create(&dest).unwrap();
+        f.write_all(b"new").unwrap();
+        assert_eq!(std::fs::read(&dest).unwrap(), b"old");
+        f.commit().unwrap();
+        assert_eq!(std::fs::read(&dest).unwrap(), b"new");
+        assert_eq!(names(&dir), ["a.csv"]);
+        std::fs::remove_dir_all(dir).unwrap();
+    }
+
+    #[test]
+    fn a_failed_rename_removes_the_temporary_and_keeps_what_was_there() {
+        let dir = temp_dir("rename");
+        // A directory under the final name: the rename fails (EISDIR / ENOTEMPTY).
+        std::fs::create_dir_all(dir.join("a.csv").join("x")).unwrap();
+        let mut f = AtomicFile::create(&dir.join("a.csv")).unwrap();
+        f.write_all(b"rows").unwrap();
+        assert!(f.commit().is_err());
+        assert_eq!(names(&dir), ["a.csv"]);
+        assert!(dir.join("a.csv").is_dir());
+        std::fs::remove_dir_all(dir).unwrap();
+    }
+
+    #[test]
+    fn a_live_lock_is_refused_with_its_pid_and_a_dead_one_is_taken_over() {
+        let dir = temp_dir("lock");
+        // pid 1 always exists.
+        std::fs::write(dir.join(LOCK_FILE), "1\n").unwrap();
+        let e = OutLock::acquire(&dir).unwrap_err();
+        assert!(matches!(e, LockError::Held { pid: 1, .. }), "{e}");
+        assert!(e.to_string().contains("pid 1"), "{e}");
+        // A pid beyond pid_max cannot be alive.
+        std::fs::write(dir.join(LOCK_FILE), "4294967295\n").unwrap();
+        let lock = OutLock::acquire(&dir).unwrap();
+        assert_eq!(
+            std::fs::read_to_string(dir.join(LOCK_FILE)).unwrap().trim(),
+            std::process::id().to_string()
+        );
+        drop(lock);
+        assert!(!dir.join(LOCK_FILE).exists());
+        std::fs::remove_dir_all(dir).unwrap();
+    }
+
+    #[test]
+    fn free_space_is_reported_and_a_missing_directory_is_an_error() {
+        assert!(free_bytes(&std::env::temp_dir()).unwrap() > 0);
+        assert!(free_bytes(Path::new("/nonexistent-amsim-dir")).is_err());
+    }
+}

@@ -1,0 +1,188 @@
+//! The outputs of `amsim simulate` as a user gets them: the streamed CSV of a whole 50 s run
+//! parses back to the loop's bits in every column; `--csv-every` and `--no-csv`; a run whose
+//! CSV would not fit is refused before it starts; a disk that fills up (a file-size limit,
+//! `ulimit -f`) leaves no partial file and names what was not written; a second process is
+//! refused an `--out` that a live one holds, with its pid.
+
+mod common;
+
+use amsim_controller::{simulate, ControllerKind, Scenario};
+use common::amsim;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn temp_dir(name: &str) -> PathBuf {
+    common::temp_dir("outputs", name)
+}
+
+fn names(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+fn stderr(o: &std::process::Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn every_column_of_a_50_s_run_parses_back_to_the_loops_bits() {
+    let dir = temp_dir("roundtrip");
+    let out = amsim(&dir, &["simulate", "-c", "cngftsm", "--out", "o"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let rows = amsim::csv::read_file(&dir.join("o/cngftsm.csv")).unwrap();
+    let want = simulate(&Scenario::paper(), ControllerKind::Cngftsm).rows;
+    assert_eq!(rows.len(), 50_001);
+    assert_eq!(rows.len(), want.len());
+    for (a, b) in rows.iter().zip(&want) {
+        for (i, (x, y)) in a.values().iter().zip(b.values().iter()).enumerate() {
+            assert_eq!(
+                x.to_bits(),
+                y.to_bits(),
+                "t = {}, column {}",
+                b.t,
+                amsim_controller::COLUMNS[i]
+            );
+        }
+    }
+    // Nothing but the outputs: no temporary, no lock left.
+    let files = names(&dir.join("o"));
+    assert!(
+        files.iter().all(|f| !f.starts_with('.')),
+        "left behind: {files:?}"
+    );
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
+fn csv_every_writes_every_nth_row_and_no_csv_none() {
+    let dir = temp_dir("every");
+    let args = |o: &'static str, extra: &'static [&'static str]| {
+        let mut v = vec!["simulate", "--set", "simulation.duration=2", "--out", o];
+        v.extend_from_slice(extra);
+        v
+    };
+    let out = amsim(&dir, &args("a", &["--csv-every", "10"]));
+    assert!(out.status.success(), "{}", stderr(&out));
+    let rows = amsim::csv::read_file(&dir.join("a/cngftsm.csv")).unwrap();
+    let mut sc = Scenario::paper();
+    sc.simulation.duration = 2.0;
+    let all = simulate(&sc, ControllerKind::Cngftsm).rows;
+    let want: Vec<_> = all.iter().step_by(10).collect();
+    assert_eq!(rows.len(), want.len());
+    assert!(rows
+        .iter()
+        .zip(want)
+        .all(|(a, b)| a.values().map(f64::to_bits) == b.values().map(f64::to_bits)));
+    let out = amsim(&dir, &args("b", &["--no-csv"]));
+    assert!(out.status.success(), "{}", stderr(&out));
+    let files = names(&dir.join("b"));
+    assert!(files.iter().all(|f| !f.ends_with(".csv")), "{files:?}");
+    assert!(files.contains(&"metrics.json".to_string()), "{files:?}");
+    assert!(files.contains(&"positions.png".to_string()), "{files:?}");
+    // Metrics come from every row either way.
+    let a = std::fs::read_to_string(dir.join("a/metrics.json")).unwrap();
+    let b = std::fs::read_to_string(dir.join("b/metrics.json")).unwrap();
+    assert_eq!(a, b);
+    let out = amsim(&dir, &args("c", &["--csv-every", "0"]));
+    assert!(!out.status.success());
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
+fn a_run_whose_csv_would_not_fit_is_refused_before_it_starts() {
+    let dir = temp_dir("space");
+    let free = amsim::atomic::free_bytes(&dir).unwrap();
+    // Rows enough for about twice the free space, at a coarse step so that a limit on the
+    // sample count is not what refuses it.
+    let rows = (2 * free / (45 * amsim::study::ESTIMATED_CELL_BYTES)).max(1_000_000);
+    let h = 1.0;
+    let duration = format!("simulation.duration={}", rows as f64 * h);
+    let started = std::time::Instant::now();
+    let out = amsim(
+        &dir,
+        &[
+            "simulate",
+            "--set",
+            &format!("simulation.h={h}"),
+            "--set",
+            &duration,
+            "--out",
+            "o",
+        ],
+    );
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    let e = stderr(&out);
+    assert!(e.contains("--no-csv") && e.contains("--csv-every"), "{e}");
+    assert!(e.contains("MB free"), "{e}");
+    assert!(
+        names(&dir.join("o")).is_empty(),
+        "{:?}",
+        names(&dir.join("o"))
+    );
+    // Refused up front, not after simulating (generous: a loaded debug build).
+    assert!(started.elapsed().as_secs() < 60);
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
+fn a_full_disk_leaves_no_partial_file_and_says_what_was_not_written() {
+    let dir = temp_dir("full");
+    std::fs::create_dir_all(dir.join("o")).unwrap();
+    // A file-size limit of 2 MB (ulimit -f counts 1024-byte blocks): every write beyond it
+    // fails with EFBIG, as on a full disk. The 50 s CSV is ≈ 40 MB, the plots fit.
+    let exe = env!("CARGO_BIN_EXE_amsim");
+    let out = Command::new("sh")
+        .arg("-c")
+        .arg(format!("ulimit -f 2048 && exec '{exe}' simulate --out o"))
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    let e = stderr(&out);
+    assert!(e.contains("cngftsm.csv was not written"), "{e}");
+    let files = names(&dir.join("o"));
+    assert!(!files.contains(&"cngftsm.csv".to_string()), "{files:?}");
+    assert!(files.iter().all(|f| !f.starts_with('.')), "left: {files:?}");
+    // What fitted was written whole.
+    assert!(files.contains(&"metrics.json".to_string()), "{files:?}");
+    serde_json::from_str::<serde_json::Value>(
+        &std::fs::read_to_string(dir.join("o/metrics.json")).unwrap(),
+    )
+    .unwrap();
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
+fn an_out_held_by_a_live_run_is_refused_with_its_pid() {
+    let dir = temp_dir("lock");
+    std::fs::create_dir_all(dir.join("o")).unwrap();
+    let mut holder = Command::new("sleep").arg("60").spawn().unwrap();
+    std::fs::write(dir.join("o/.amsim.lock"), format!("{}\n", holder.id())).unwrap();
+    for args in [
+        &["simulate", "--set", "simulation.duration=1", "--out", "o"][..],
+        &["run", "--set", "simulation.duration=1", "--out", "o"][..],
+    ] {
+        let out = amsim(&dir, args);
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {}", stderr(&out));
+        let e = stderr(&out);
+        assert!(
+            e.contains(&format!("pid {}", holder.id())) && e.contains("in use"),
+            "{args:?}: {e}"
+        );
+    }
+    assert_eq!(names(&dir.join("o")), [".amsim.lock"]);
+    holder.kill().unwrap();
+    holder.wait().unwrap();
+    // The holder is gone: its lock is stale and the run takes the directory.
+    let out = amsim(
+        &dir,
+        &["simulate", "--set", "simulation.duration=1", "--out", "o"],
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(!dir.join("o/.amsim.lock").exists());
+    std::fs::remove_dir_all(dir).unwrap();
+}
