@@ -192,7 +192,7 @@ fn main() {
         Box::new(|| {
             let mut cl = ClosedLoop::new(&Scenario::paper(), ControllerKind::Cngftsm);
             while let Some(r) = cl.step_logged() {
-                black_box(r);
+                let _ = black_box(r);
             }
             None
         }),

@@ -2,7 +2,6 @@
 //! Figure 10's three indices on y, and observer accuracy and delay.
 
 use crate::sample::Sample;
-use amsim_plant::maths;
 use amsim_plant::validate;
 use serde::{Deserialize, Serialize};
 
@@ -160,7 +159,7 @@ pub fn compute(rows: &[Sample], cfg: &MetricsConfig, ref_pos: [f64; 3], h: f64) 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::maths;
+    use amsim_plant::maths;
 
     fn rows_from(f: impl Fn(f64) -> Sample, n: usize, h: f64) -> Vec<Sample> {
         (0..n).map(|k| f(k as f64 * h)).collect()
