@@ -465,7 +465,9 @@ impl ClosedLoop {
     /// Run to the end, collecting every row. On divergence, returns the rows so far with the
     /// error.
     pub fn run(&mut self) -> RunLog {
-        let mut rows = Vec::with_capacity((self.rows() - self.k) as usize);
+        // Reserve at most the sample limit: a hand-built scenario is not validated.
+        let rows_left = (self.rows() - self.k).min(crate::limits::MAX_INTERVALS + 1);
+        let mut rows = Vec::with_capacity(rows_left as usize);
         let mut divergence = None;
         while let Some((row, outcome)) = self.step_logged() {
             rows.push(row);

@@ -14,6 +14,7 @@ pub mod contact_metrics;
 pub mod discretize;
 pub mod gains;
 pub mod law;
+pub mod limits;
 pub mod metrics;
 pub mod observer;
 pub mod options;

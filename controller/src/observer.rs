@@ -7,34 +7,52 @@
 //! constant measurement this is the exact continuous solution; it is stable for every sample
 //! period (Φ = e^{Ah} with A Hurwitz) and costs two multiply-adds per state.
 
-use crate::discretize::zoh2;
+use crate::discretize::{zoh2, zoh2_norm};
 use crate::gains::ObserverGains;
 use crate::options::EsoInput;
 use crate::scenario::Scenario;
 use crate::signals::{Command, Estimates, Measurement};
 use crate::trig::AttitudeTrig;
 use amsim_plant::PlantParams;
+use nalgebra::{Matrix2, Matrix2x4, Vector4};
 
 /// One discretised two-state ESO channel.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EsoChannel {
-    phi: [[f64; 2]; 2],
-    gamma: [[f64; 2]; 2],
+    /// `[Φ Γ]`: `(z1, z2)⁺ = Φ (z1, z2) + Γ (b, y)`.
+    zoh: Matrix2x4<f64>,
     /// Estimate of the observed rate (z1 / v1).
     pub z1: f64,
     /// Estimate of the extended state (z2 = D̂/m or v2 = L̂).
     pub z2: f64,
 }
 
+/// The channel's continuous `(A, B)`: `dz/dt = A z + B (b, y)`.
+fn channel_matrices(eta_a: f64, eta_b: f64) -> (Matrix2<f64>, Matrix2<f64>) {
+    (
+        Matrix2::new(eta_a, 1.0, eta_b, 0.0),
+        Matrix2::new(1.0, -eta_a, 0.0, -eta_b),
+    )
+}
+
+/// The 1-norm of the matrix whose exponential discretises a channel with gains
+/// `(eta_a, eta_b)` over `h` (checked against [`crate::limits::MAX_EXPM_NORM`]).
+pub fn discretisation_norm(eta_a: f64, eta_b: f64, h: f64) -> f64 {
+    let (a, b) = channel_matrices(eta_a, eta_b);
+    zoh2_norm(&a, &b, h)
+}
+
 impl EsoChannel {
     /// A channel with gains `(eta_a, eta_b)` discretised for period `h`, states zero.
+    ///
+    /// Gains and periods beyond [`crate::limits::MAX_EXPM_NORM`] (which the scenario
+    /// validation refuses, naming the key) give NaN matrices, so the estimates are NaN and the
+    /// run stops as diverged at its first sample instead of hanging in the discretisation.
     pub fn new(eta_a: f64, eta_b: f64, h: f64) -> Self {
-        let a = [[eta_a, 1.0], [eta_b, 0.0]];
-        let b = [[1.0, -eta_a], [0.0, -eta_b]];
-        let (phi, gamma) = zoh2(a, b, h);
+        let (a, b) = channel_matrices(eta_a, eta_b);
+        let zoh = zoh2(&a, &b, h).unwrap_or(Matrix2x4::repeat(f64::NAN));
         Self {
-            phi,
-            gamma,
+            zoh,
             z1: 0.0,
             z2: 0.0,
         }
@@ -43,11 +61,9 @@ impl EsoChannel {
     /// Advance one period with known input `b` and measurement `y` held.
     #[inline]
     pub fn advance(&mut self, b: f64, y: f64) {
-        let (z1, z2) = (self.z1, self.z2);
-        self.z1 =
-            self.phi[0][0] * z1 + self.phi[0][1] * z2 + self.gamma[0][0] * b + self.gamma[0][1] * y;
-        self.z2 =
-            self.phi[1][0] * z1 + self.phi[1][1] * z2 + self.gamma[1][0] * b + self.gamma[1][1] * y;
+        // Column by column in index order: ((Φ₀₀ z1 + Φ₀₁ z2) + Γ₀₀ b) + Γ₀₁ y per row.
+        let z = self.zoh * Vector4::new(self.z1, self.z2, b, y);
+        (self.z1, self.z2) = (z[0], z[1]);
     }
 }
 
@@ -201,9 +217,9 @@ mod tests {
             ch.advance(-d, 0.0);
             if k % 100 == 0 {
                 let t = k as f64 * h;
-                let e = expm(&[[eta1 * t, t], [eta2 * t, 0.0]]);
-                let e2 = e[1][1] * -d;
-                let e1 = e[0][1] * -d;
+                let e = expm(&Matrix2::new(eta1 * t, t, eta2 * t, 0.0)).unwrap();
+                let e2 = e[(1, 1)] * -d;
+                let e1 = e[(0, 1)] * -d;
                 assert!(
                     (ch.z2 - d - e2).abs() < 1e-10,
                     "t={t}: {} vs {e2}",

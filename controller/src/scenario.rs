@@ -6,7 +6,9 @@
 //! named in their own errors.
 
 use crate::gains::ObserverGains;
+use crate::limits;
 use crate::metrics::MetricsConfig;
+use crate::observer;
 use crate::options::Options;
 use crate::reference::ReferenceConfig;
 use amsim_plant::{
@@ -235,6 +237,28 @@ impl Scenario {
             key,
             message,
         };
+        if !(limits::MIN_H..=limits::MAX_H).contains(&sim.h) {
+            return Err(inconsistent(
+                "simulation.h",
+                format!(
+                    "{} s is outside the limits {} s ..= {} s (docs/scenarios.md, Limits)",
+                    sim.h,
+                    limits::MIN_H,
+                    limits::MAX_H
+                ),
+            ));
+        }
+        if sim.substeps > limits::MAX_SUBSTEPS {
+            return Err(inconsistent(
+                "simulation.substeps",
+                format!(
+                    "{} is above the limit of {} RK4 substeps per sample (docs/scenarios.md, \
+                     Limits)",
+                    sim.substeps,
+                    limits::MAX_SUBSTEPS
+                ),
+            ));
+        }
         if sim.h > sim.duration {
             return Err(inconsistent(
                 "simulation.h",
@@ -270,11 +294,48 @@ impl Scenario {
                 ),
             ));
         }
-        if n > 1e9 {
+        if n > limits::MAX_INTERVALS as f64 {
             return Err(inconsistent(
                 "simulation.duration",
-                format!("{n:.0} samples is too many"),
+                format!(
+                    "{} s / h = {} s is {n:.0} sample intervals, above the limit of {} \
+                     (MAX_INTERVALS, docs/scenarios.md, Limits)",
+                    sim.duration,
+                    sim.h,
+                    limits::MAX_INTERVALS
+                ),
             ));
+        }
+        let rk4_steps = n.round() * f64::from(sim.substeps);
+        if rk4_steps > limits::MAX_RK4_STEPS as f64 {
+            return Err(inconsistent(
+                "simulation.substeps",
+                format!(
+                    "{n:.0} sample intervals x {} substeps is {rk4_steps:.0} RK4 steps, above \
+                     the limit of {} (docs/scenarios.md, Limits)",
+                    sim.substeps,
+                    limits::MAX_RK4_STEPS
+                ),
+            ));
+        }
+        let obs = &self.observer;
+        for (key, eta_a, eta_b) in [
+            ("observer.eta1", obs.eta1, obs.eta2),
+            ("observer.eta3", obs.eta3, obs.eta4),
+        ] {
+            let norm = observer::discretisation_norm(eta_a, eta_b, sim.h);
+            if !(norm <= limits::MAX_EXPM_NORM) {
+                return Err(inconsistent(
+                    key,
+                    format!(
+                        "the ESO's (|eta_a| + |eta_b|) h = {norm:e} (eta_a = {eta_a}, eta_b = \
+                         {eta_b}, h = {} s) is above the limit of {:e} for its discretisation \
+                         (docs/scenarios.md, Limits)",
+                        sim.h,
+                        limits::MAX_EXPM_NORM
+                    ),
+                ));
+            }
         }
         Ok(())
     }
@@ -396,6 +457,66 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("key=value"), "{e}");
+    }
+
+    /// Every number that sizes a run's work is bounded, and the refusal names the key and the
+    /// limit (docs/scenarios.md, Limits). Before the limits, `duration = 1e5` aborted on a 36 GB
+    /// allocation, `h = 1e-9` likewise, `substeps = 1e9` was accepted (5·10¹¹ RK4 steps) and
+    /// `h = 1e305` hung in 2³¹ matrix squarings.
+    #[test]
+    fn work_sizing_numbers_are_bounded_with_key_and_limit() {
+        let over = |sets: &[&str]| {
+            let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+            Scenario::parse(PAPER_TOML, "paper", &sets)
+                .unwrap_err()
+                .to_string()
+        };
+        let e = over(&["simulation.duration=1e5"]);
+        assert!(
+            e.contains("simulation.duration") && e.contains("100000000 sample intervals"),
+            "{e}"
+        );
+        assert!(e.contains(&limits::MAX_INTERVALS.to_string()), "{e}");
+        for h in ["1e-9", "1e305", "2.0"] {
+            let e = over(&["simulation.duration=2e305", &format!("simulation.h={h}")]);
+            assert!(
+                e.contains("simulation.h") && e.contains("outside the limits 0.000001 s ..= 1 s"),
+                "{h}: {e}"
+            );
+        }
+        let e = over(&["simulation.substeps=1000000000"]);
+        assert!(
+            e.contains("simulation.substeps") && e.contains("above the limit of 1000"),
+            "{e}"
+        );
+        // 50 000 intervals × 1000 substeps = 5·10⁷ RK4 steps: allowed; 2·10⁶ × 1000 is not.
+        Scenario::parse(PAPER_TOML, "paper", &["simulation.substeps=1000".into()]).unwrap();
+        let e = over(&["simulation.duration=2000", "simulation.substeps=1000"]);
+        assert!(
+            e.contains("simulation.substeps") && e.contains("200000000"),
+            "{e}"
+        );
+        let e = over(&["observer.eta4=-1e300"]);
+        assert!(
+            e.contains("observer.eta3") && e.contains("discretisation"),
+            "{e}"
+        );
+        // At the limits themselves: accepted.
+        Scenario::parse(
+            PAPER_TOML,
+            "paper",
+            &[
+                "simulation.duration=2000".into(),
+                "simulation.h=0.001".into(),
+            ],
+        )
+        .unwrap();
+        Scenario::parse(
+            PAPER_TOML,
+            "paper",
+            &["simulation.duration=2".into(), "simulation.h=1".into()],
+        )
+        .unwrap();
     }
 
     #[test]

@@ -26,6 +26,7 @@ pub fn run(spec: &str) -> Result<EchoReport> {
     amsim_ipc::clock::tighten_timer_slack();
     iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Error);
     let spec: EchoSpec = serde_json::from_str(spec)?;
+    spec.case.validate()?;
     amsim_ipc::sched::pin(spec.cpu)
         .map_err(|e| BenchError::io(format!("sched_setaffinity({:?})", spec.cpu), e))?;
     let domain = Domain {

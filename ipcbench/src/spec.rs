@@ -178,6 +178,12 @@ impl Scenario {
     }
 }
 
+/// Most round trips of one case, measured or warm-up (the full plan's largest is 50 000).
+pub const MAX_ITERATIONS: u64 = 10_000_000;
+
+/// Longest pacing period of a paced case, µs (1 s).
+pub const MAX_PERIOD_US: u64 = 1_000_000;
+
 /// One benchmark case.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Case {
@@ -228,6 +234,21 @@ impl Case {
         }
         if self.iterations == 0 {
             return Err(BenchError::Spec("zero iterations".into()));
+        }
+        for (what, n) in [("iterations", self.iterations), ("warmup", self.warmup)] {
+            if n > MAX_ITERATIONS {
+                return Err(BenchError::Spec(format!(
+                    "{what} {n} is above the limit of {MAX_ITERATIONS} (MAX_ITERATIONS, \
+                     docs/bench.md)"
+                )));
+            }
+        }
+        if let Pacing::Paced { period_us } = self.pacing {
+            if !(1..=MAX_PERIOD_US).contains(&period_us) {
+                return Err(BenchError::Spec(format!(
+                    "pacing period {period_us} us outside 1..={MAX_PERIOD_US} us (docs/bench.md)"
+                )));
+            }
         }
         Ok(())
     }
@@ -309,6 +330,20 @@ mod tests {
         assert_eq!(stream.not_applicable(), None);
         let none = case(Scenario::Chain, 280, 0);
         assert!(matches!(none.validate(), Err(BenchError::Spec(_))));
+        // Before the limit, u64::MAX iterations were accepted (warmup + iterations overflowed).
+        let endless = case(Scenario::Chain, 280, u64::MAX);
+        let Err(BenchError::Spec(why)) = endless.validate() else {
+            panic!("u64::MAX iterations accepted")
+        };
+        assert!(
+            why.contains("iterations") && why.contains("10000000"),
+            "{why}"
+        );
+        let mut slow = case(Scenario::Chain, 280, 10);
+        slow.pacing = Pacing::Paced {
+            period_us: u64::MAX,
+        };
+        assert!(matches!(slow.validate(), Err(BenchError::Spec(_))));
         assert_eq!(size_label(256), "256B");
         assert_eq!(size_label(4 << 10), "4KiB");
         assert_eq!(size_label(1 << 20), "1MiB");

@@ -23,6 +23,7 @@
 //! scenario is unchanged bit for bit; an enabled surface that the tip does not touch returns
 //! before any arithmetic reaches the derivative, so it changes nothing either.
 
+use crate::geometry::{rotation, Vec3};
 use crate::maths;
 use crate::params::PlantParams;
 use crate::state::*;
@@ -163,9 +164,9 @@ pub struct ContactForce {
     /// Normal force F_n ≥ 0, N.
     pub normal: f64,
     /// Total force on the vehicle (normal + friction), world frame, N.
-    pub force: [f64; 3],
+    pub force: Vec3,
     /// Moment about the centre of mass, body frame, N·m (zero with `moment = false`).
-    pub moment_body: [f64; 3],
+    pub moment_body: Vec3,
     /// Penetration δ, m (≤ 0: no contact).
     pub penetration: f64,
 }
@@ -174,19 +175,14 @@ pub struct ContactForce {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Surface {
     params: ContactParams,
-    n: [f64; 3],
+    n: Vec3,
+    point: Vec3,
 }
 
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
+/// The position `(x, y, z)` of state `x`.
+#[inline]
+fn position(x: &[f64; 12]) -> Vec3 {
+    Vec3::new(x[X], x[Y], x[Z])
 }
 
 impl Surface {
@@ -195,13 +191,15 @@ impl Surface {
         if !params.enabled {
             return None;
         }
-        let len = dot(params.normal, params.normal).sqrt();
+        let normal = Vec3::from(params.normal);
+        let len = normal.dot(&normal).sqrt();
         if !(len.is_finite() && len > 0.0) {
             return None;
         }
         Some(Self {
             params: *params,
-            n: params.normal.map(|c| c / len),
+            n: normal / len,
+            point: Vec3::from(params.point),
         })
     }
 
@@ -211,26 +209,25 @@ impl Surface {
     }
 
     /// The unit normal.
-    pub fn unit_normal(&self) -> [f64; 3] {
+    pub fn unit_normal(&self) -> Vec3 {
         self.n
     }
 
-    /// Tool-tip position and velocity for state `x`, world frame.
-    pub fn tip(&self, x: &[f64; 12]) -> ([f64; 3], [f64; 3]) {
+    /// Tool-tip position and velocity for state `x`, world frame: `p + L b₁` and
+    /// `v + L ḃ₁` (b₁ = R e₁ depends on θ and ψ only).
+    pub fn tip(&self, x: &[f64; 12]) -> (Vec3, Vec3) {
         let l = self.params.arm_length;
         let (sth, cth) = maths::sin_cos(x[THETA]);
         let (spsi, cpsi) = maths::sin_cos(x[PSI]);
-        let b1 = [cpsi * cth, spsi * cth, -sth];
+        let b1 = Vec3::new(cpsi * cth, spsi * cth, -sth);
         let (dth, dpsi) = (x[Q], x[R]);
-        let db1 = [
+        let db1 = Vec3::new(
             -spsi * dpsi * cth - cpsi * sth * dth,
             cpsi * dpsi * cth - spsi * sth * dth,
             -cth * dth,
-        ];
-        (
-            [x[X] + l * b1[0], x[Y] + l * b1[1], x[Z] + l * b1[2]],
-            [x[VX] + l * db1[0], x[VY] + l * db1[1], x[VZ] + l * db1[2]],
-        )
+        );
+        let v = Vec3::new(x[VX], x[VY], x[VZ]);
+        (position(x) + b1 * l, v + db1 * l)
     }
 
     /// The contact force at state `x`; `None` when the tip does not touch the surface.
@@ -238,16 +235,11 @@ impl Surface {
     pub fn force(&self, x: &[f64; 12]) -> Option<ContactForce> {
         let c = &self.params;
         let (tip, vtip) = self.tip(x);
-        let rel = [
-            tip[0] - c.point[0],
-            tip[1] - c.point[1],
-            tip[2] - c.point[2],
-        ];
-        let delta = -dot(rel, self.n);
+        let delta = -(tip - self.point).dot(&self.n);
         if delta <= 0.0 {
             return None;
         }
-        let vn = dot(vtip, self.n);
+        let vn = vtip.dot(&self.n);
         let ddelta = -vn;
         let fn_ = match c.model {
             ContactModel::KelvinVoigt => c.stiffness * delta + c.damping * ddelta,
@@ -256,22 +248,14 @@ impl Surface {
             }
         }
         .max(0.0);
-        let vt = [
-            vtip[0] - vn * self.n[0],
-            vtip[1] - vn * self.n[1],
-            vtip[2] - vn * self.n[2],
-        ];
-        let scale = -c.friction * fn_ / (dot(vt, vt) + maths::powi(c.friction_velocity, 2)).sqrt();
-        let force = [
-            fn_ * self.n[0] + scale * vt[0],
-            fn_ * self.n[1] + scale * vt[1],
-            fn_ * self.n[2] + scale * vt[2],
-        ];
+        let vt = vtip - self.n * vn;
+        let scale = -c.friction * fn_ / (vt.dot(&vt) + maths::powi(c.friction_velocity, 2)).sqrt();
+        let force = self.n * fn_ + vt * scale;
         let moment_body = if c.moment {
-            let arm = [tip[0] - x[X], tip[1] - x[Y], tip[2] - x[Z]];
-            to_body(x, cross(arm, force))
+            let arm = tip - position(x);
+            to_body(x, &arm.cross(&force))
         } else {
-            [0.0; 3]
+            Vec3::zeros()
         };
         Some(ContactForce {
             normal: fn_,
@@ -304,23 +288,9 @@ impl Surface {
     }
 }
 
-/// A world-frame vector in the body frame, `Rᵀ w` with R = Rz(ψ) Ry(θ) Rx(φ).
-pub fn to_body(x: &[f64; 12], w: [f64; 3]) -> [f64; 3] {
-    let (sphi, cphi) = maths::sin_cos(x[PHI]);
-    let (sth, cth) = maths::sin_cos(x[THETA]);
-    let (spsi, cpsi) = maths::sin_cos(x[PSI]);
-    let b1 = [cpsi * cth, spsi * cth, -sth];
-    let b2 = [
-        cpsi * sth * sphi - spsi * cphi,
-        spsi * sth * sphi + cpsi * cphi,
-        cth * sphi,
-    ];
-    let b3 = [
-        cpsi * sth * cphi + spsi * sphi,
-        spsi * sth * cphi - cpsi * sphi,
-        cth * cphi,
-    ];
-    [dot(b1, w), dot(b2, w), dot(b3, w)]
+/// A world-frame vector in the body frame, `Rᵀ w` with R = Rz(ψ) Ry(θ) Rx(φ) of state `x`.
+pub fn to_body(x: &[f64; 12], w: &Vec3) -> Vec3 {
+    rotation([x[PHI], x[THETA], x[PSI]]).inverse_transform_vector(w)
 }
 
 #[cfg(test)]
@@ -448,7 +418,7 @@ mod tests {
         let mut p = wall();
         p.moment = false;
         let s = Surface::new(&p).unwrap();
-        assert_eq!(s.force(&x).unwrap().moment_body, [0.0; 3]);
+        assert_eq!(s.force(&x).unwrap().moment_body, Vec3::zeros());
     }
 
     #[test]

@@ -104,6 +104,21 @@ impl SweepCmd {
         if self.trials == 0 {
             bail!("--trials must be at least 1");
         }
+        if self.trials > super::MAX_TRIALS {
+            bail!(
+                "--trials {} is above the limit of {} (MAX_TRIALS, docs/sweeps.md); split the \
+                 sweep into several sweeps with their own seeds",
+                self.trials,
+                super::MAX_TRIALS
+            );
+        }
+        if self.threads > super::MAX_THREADS {
+            bail!(
+                "--threads {} is above the limit of {} (MAX_THREADS, docs/sweeps.md)",
+                self.threads,
+                super::MAX_THREADS
+            );
+        }
         for (name, v) in [
             ("--attitude-noise", self.attitude_noise),
             ("--position-noise", self.position_noise),

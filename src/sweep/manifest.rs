@@ -197,8 +197,17 @@ impl ShardManifest {
                 path.display()
             )
         })?;
-        serde_json::from_str(&text)
-            .map_err(|e| format!("{}: not a shard manifest: {e}", path.display()))
+        let manifest: Self = serde_json::from_str(&text)
+            .map_err(|e| format!("{}: not a shard manifest: {e}", path.display()))?;
+        if manifest.trials > super::MAX_TRIALS {
+            return Err(format!(
+                "{}: trials = {} is above the limit of {} (MAX_TRIALS, docs/sweeps.md)",
+                path.display(),
+                manifest.trials,
+                super::MAX_TRIALS
+            ));
+        }
+        Ok(manifest)
     }
 }
 

@@ -18,6 +18,7 @@ use super::read::parse_sweep_csv;
 use super::shard::Shard;
 use super::throughput::{MergedThroughput, Throughput};
 use super::{outputs, provenance, SweepConfig, TrialResult};
+use amsim_controller::limits::MAX_SCENARIO_BYTES;
 use amsim_controller::ControllerKind;
 use anyhow::{anyhow, bail, Context, Result};
 use clap::Args;
@@ -148,7 +149,7 @@ struct Loaded {
 /// Read shard `p`'s files and check them against its manifest and the sweep `cfg` × `kinds`.
 fn load(p: &Part, cfg: &SweepConfig, kinds: &[ControllerKind]) -> Result<Loaded> {
     let toml_path = p.dir.join("scenario.toml");
-    let scenario = std::fs::read_to_string(&toml_path)
+    let scenario = crate::scenario_source::read_limited(&toml_path, MAX_SCENARIO_BYTES)
         .with_context(|| format!("cannot read {}", toml_path.display()))?;
     if provenance::sha256_hex(scenario.as_bytes()) != p.manifest.scenario_sha256 {
         bail!(

@@ -95,6 +95,14 @@ impl std::fmt::Display for Range {
     }
 }
 
+/// Most trials of one sweep, `--trials`: 10⁶ trials × 5 controllers are 5·10⁶ runs (about 40
+/// core-hours at 30 ms a run, for shards on a cluster), whose merged results `amsim sweep
+/// merge` holds in memory (well under 1 GB).
+pub const MAX_TRIALS: usize = 1_000_000;
+
+/// Most worker threads, `--threads`.
+pub const MAX_THREADS: usize = 1024;
+
 /// What a sweep draws and how.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SweepConfig {

@@ -253,6 +253,41 @@ fn bad_step_sizes_and_times_are_refused() {
     assert!(has(&msgs, &["not a whole number of periods"]), "{msgs:?}");
 }
 
+/// Work is bounded (docs/scenarios.md, Limits): before the limits, `fmi2DoStep(1e9)` ran 10¹²
+/// RK4 steps, `simulation.substeps = 1e9` was accepted and `simulation.h = 1e305` hung the
+/// controller's `fmi2EnterInitializationMode` in 2³¹ matrix squarings.
+#[test]
+fn steps_periods_and_substeps_beyond_the_limits_are_refused() {
+    let _g = lock();
+    let plant = Fmu::load("amsim_plant");
+    let mut p = plant.import.instantiate_cs("p", false, true).unwrap();
+    init(&mut p);
+    let msgs = logged(|| assert!(CoSimulation::do_step(&p, 0.0, 1e9, true).is_err()));
+    assert!(
+        has(&msgs, &["fmi2DoStep", "above the limit of 2000000 periods"]),
+        "{msgs:?}"
+    );
+    // Nothing was integrated: the next step from t = 0 is accepted.
+    CoSimulation::do_step(&p, 0.0, 0.001, true).expect("one period after the refusal");
+    Common::reset(&mut p).unwrap();
+    Common::set_integer(&mut p, &[plant.vr["simulation.substeps"]], &[1_000_000_000]).unwrap();
+    let msgs = logged(|| assert!(Common::enter_initialization_mode(&mut p).is_err()));
+    assert!(
+        has(&msgs, &["simulation.substeps", "above the limit of 1000"]),
+        "{msgs:?}"
+    );
+
+    let ctl = Fmu::load("amsim_controller");
+    let mut c = ctl.import.instantiate_cs("c", false, true).unwrap();
+    Common::set_real(&mut c, &[ctl.vr["simulation.h"]], &[1e305]).unwrap();
+    let msgs = logged(|| assert!(Common::enter_initialization_mode(&mut c).is_err()));
+    assert!(
+        has(&msgs, &["simulation.h", "outside the limits"]),
+        "{msgs:?}"
+    );
+    usable_after_reset(&ctl, &mut c);
+}
+
 #[test]
 fn invalid_parameters_are_named_at_initialization() {
     let _g = lock();

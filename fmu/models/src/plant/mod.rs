@@ -20,12 +20,17 @@ pub mod variables;
 use crate::params;
 use crate::timing::{index_of, is_sample, periods_of};
 use amsim_controller::closed_loop::{PlantStack, Truth};
+use amsim_controller::limits::{MAX_INTERVALS, MAX_SCENARIO_BYTES};
 use amsim_controller::signals::Command;
 use amsim_fmi2::store::{HasParams, ParamStore};
 use amsim_fmi2::{Model, ModelError, ModelInfo, Variable, VariableTable};
 use amsim_plant::dynamics::thrust_x;
 use amsim_plant::{Disturbance, DisturbanceTerm, State};
 use serde::{Deserialize, Serialize};
+
+/// Most sample periods one `fmi2DoStep` integrates: the sample limit of a whole run
+/// ([`MAX_INTERVALS`]), so a step costs at most what the longest in-process run costs.
+pub const MAX_STEP_PERIODS: u64 = MAX_INTERVALS;
 
 /// The plant's GUID. Change it (and the fingerprint test) whenever the variables or the
 /// FMU-state layout change.
@@ -110,6 +115,16 @@ impl PlantFmu {
             "none" => Ok(Disturbance::none()),
             "custom" => {
                 let text = params::string_param(self, "disturbance.custom");
+                if text.len() as u64 > MAX_SCENARIO_BYTES {
+                    return Err(ModelError::Parameter {
+                        name: "disturbance.custom".to_string(),
+                        reason: format!(
+                            "{} bytes is above the limit of {MAX_SCENARIO_BYTES} bytes \
+                             (MAX_SCENARIO_BYTES, docs/scenarios.md)",
+                            text.len()
+                        ),
+                    });
+                }
                 let mut d: Disturbance =
                     toml::from_str(&text).map_err(|e| ModelError::Parameter {
                         name: "disturbance.custom".to_string(),
@@ -276,6 +291,15 @@ impl Model for PlantFmu {
             got: step,
             rule: format!("is not a whole number of periods simulation.h = {h} s"),
         })?;
+        if n > MAX_STEP_PERIODS {
+            return Err(ModelError::StepSize {
+                got: step,
+                rule: format!(
+                    "is {n} periods of simulation.h = {h} s, above the limit of \
+                     {MAX_STEP_PERIODS} periods per fmi2DoStep (MAX_INTERVALS, docs/fmu.md)"
+                ),
+            });
+        }
         let cmd = Command { u, virt: [0.0; 3] };
         for _ in 0..n {
             // Each period from the last finite state: a divergence keeps the state (and the
