@@ -55,6 +55,21 @@ mod step {
             });
     }
 
+    /// One unlogged CNGFTSM sample of the wall scenario (40 s, the tool tip in contact with
+    /// friction and moment from 10 s on: the contact geometry in every RK4 stage).
+    #[divan::bench]
+    fn step_wall(bencher: Bencher) {
+        let sc = Scenario::wall();
+        let samples = sc.intervals() + 1;
+        let start = ClosedLoop::new(&sc, ControllerKind::Cngftsm);
+        bencher
+            .counter(ItemsCount::new(samples))
+            .with_inputs(|| start.clone())
+            .bench_local_refs(|cl| {
+                while black_box(cl.step()).expect("the wall run does not diverge") {}
+            });
+    }
+
     /// One logged CNGFTSM sample ([`ClosedLoop::step_logged`]).
     #[divan::bench]
     fn step_logged(bencher: Bencher) {

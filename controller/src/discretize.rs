@@ -31,7 +31,7 @@ fn norm1<const N: usize>(a: &Mat<N>) -> f64 {
 /// [`MAX_EXPM_NORM`], so at most 31 squarings.
 pub fn expm<const N: usize>(a: &Mat<N>) -> Option<Mat<N>> {
     let n = norm1(a);
-    if !(n <= MAX_EXPM_NORM) {
+    if n.is_nan() || n > MAX_EXPM_NORM {
         return None;
     }
     let s = if n > 0.5 {

@@ -324,7 +324,7 @@ impl Scenario {
             ("observer.eta3", obs.eta3, obs.eta4),
         ] {
             let norm = observer::discretisation_norm(eta_a, eta_b, sim.h);
-            if !(norm <= limits::MAX_EXPM_NORM) {
+            if norm.is_nan() || norm > limits::MAX_EXPM_NORM {
                 return Err(inconsistent(
                     key,
                     format!(
