@@ -267,8 +267,10 @@ fn steps_periods_and_substeps_beyond_the_limits_are_refused() {
         has(&msgs, &["fmi2DoStep", "above the limit of 2000000 periods"]),
         "{msgs:?}"
     );
-    // Nothing was integrated: the next step from t = 0 is accepted.
-    CoSimulation::do_step(&p, 0.0, 0.001, true).expect("one period after the refusal");
+    // After the error only fmi2Reset (or a saved state) revives the instance (docs/fmu.md).
+    Common::reset(&mut p).unwrap();
+    init(&mut p);
+    CoSimulation::do_step(&p, 0.0, 0.001, true).expect("one period after the reset");
     Common::reset(&mut p).unwrap();
     Common::set_integer(&mut p, &[plant.vr["simulation.substeps"]], &[1_000_000_000]).unwrap();
     let msgs = logged(|| assert!(Common::enter_initialization_mode(&mut p).is_err()));
