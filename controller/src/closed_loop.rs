@@ -474,6 +474,9 @@ pub struct ClosedLoop {
     intervals: u64,
 }
 
+/// Rows [`ClosedLoop::run`] reserves up front at most (2²⁰, about 0.4 GB).
+const RESERVED_ROWS: u64 = 1 << 20;
+
 impl ClosedLoop {
     /// The loop of `scenario` with law `kind`, at sample 0.
     pub fn new(scenario: &Scenario, kind: ControllerKind) -> Self {
@@ -540,7 +543,10 @@ impl ClosedLoop {
     /// Run to the end, collecting every row. On divergence, returns the rows so far with the
     /// error.
     pub fn run(&mut self) -> RunLog {
-        let mut rows = Vec::with_capacity((self.rows() - self.k) as usize);
+        // Reserve a bounded block (a hand-built scenario is not validated); more rows grow the
+        // vector as they come: keeping them all is this function's caller's choice.
+        let rows_left = (self.rows() - self.k).min(RESERVED_ROWS);
+        let mut rows = Vec::with_capacity(rows_left as usize);
         let mut divergence = None;
         while let Some((row, outcome)) = self.step_logged() {
             rows.push(row);
