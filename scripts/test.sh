@@ -16,8 +16,11 @@ done
 if [ ${#missing[@]} -gt 0 ]; then
   say "installing ${missing[*]}"
   export DEBIAN_FRONTEND=noninteractive
-  apt-get update -qq
-  apt-get install -y -qq "${missing[@]}" >/dev/null
+  # Another process (unattended-upgrades, a neighbour's install) may hold the dpkg/apt locks:
+  # wait for them, at most five minutes, instead of failing at once.
+  lock=(-o DPkg::Lock::Timeout=300)
+  apt-get "${lock[@]}" update -qq
+  apt-get "${lock[@]}" install -y -qq "${missing[@]}" >/dev/null
 fi
 
 # Python tools the FMU tests drive (pinned, in .venv).
@@ -32,5 +35,6 @@ cargo fmt --all --check
 say "cargo clippy -D warnings"
 cargo clippy --workspace --all-targets -- -D warnings
 
+# --no-fail-fast: one failing test binary must not hide the results of all the others.
 say "cargo test"
-cargo test --workspace
+cargo test --workspace --no-fail-fast

@@ -7,7 +7,7 @@
 use crate::law_arg::LawParser;
 use crate::scenario_source;
 use amsim_controller::ControllerKind;
-use amsim_ipc::spec::{Mode, Placement, Timing};
+use amsim_ipc::spec::{CommandPolicy, Envelope, Mode, Placement, Timing};
 use amsim_ipc::Role;
 use amsim_ipc::RunOptions;
 use anyhow::{bail, Context, Result};
@@ -24,6 +24,15 @@ pub enum ModeArg {
     Lockstep,
     /// The plant is the clock (absolute deadlines); late commands are not waited for.
     Realtime,
+}
+
+/// What the plant does with a command outside the envelope (CLI form).
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum BadCommandArg {
+    /// End the run (exit 1), naming the node that sent the command and the sample.
+    Stop,
+    /// Clamp each input to its limit, apply it, count it in run.json (non-finite: stop).
+    Clamp,
 }
 
 /// A node role (CLI form).
@@ -66,7 +75,7 @@ pub struct RunCmd {
     #[arg(long)]
     pub deadline_us: Option<u64>,
     /// Watchdog: silence after which a node is declared dead, ms (default 1000 in lockstep,
-    /// 100 in realtime; at most those).
+    /// 100 in realtime; up to 3 600 000). A stall of the whole machine does not count.
     #[arg(long)]
     pub watchdog_ms: Option<u64>,
     /// CPU placement: `none`, `same` (all nodes on the last CPU), `same:N`, `split`
@@ -74,6 +83,15 @@ pub struct RunCmd {
     /// `plant=0,observer=1,controller=1`. Default: `same` (the fastest here, see docs/ipc.md).
     #[arg(long, default_value = "same")]
     pub pin: String,
+    /// Command envelope: largest |U1| the plant accepts, N (default: 100 × the scenario's m g).
+    #[arg(long, value_name = "N")]
+    pub max_thrust: Option<f64>,
+    /// Command envelope: largest |U2|, |U3|, |U4| the plant accepts, N (default: 10 000 × m g).
+    #[arg(long, value_name = "N")]
+    pub max_torque: Option<f64>,
+    /// What the plant does with a command outside the envelope (or non-finite).
+    #[arg(long, value_enum, default_value_t = BadCommandArg::Stop)]
+    pub bad_command: BadCommandArg,
     /// Run the nodes under SCHED_FIFO at this priority (1–99) where permitted.
     #[arg(long, value_parser = clap::value_parser!(i32).range(1..=99))]
     pub fifo: Option<i32>,
@@ -82,6 +100,9 @@ pub struct RunCmd {
     #[arg(long, value_name = "DIR")]
     pub recover: Option<PathBuf>,
 }
+
+/// The longest `--watchdog-ms` (one hour).
+pub const WATCHDOG_MAX_MS: u64 = 3_600_000;
 
 /// `amsim node <role>`.
 #[derive(Debug, Clone, Args)]
@@ -187,11 +208,9 @@ pub fn run(cmd: &RunCmd) -> Result<ExitCode> {
     }
     let watchdog_ns = match cmd.watchdog_ms {
         Some(0) => bail!("--watchdog-ms must be positive"),
-        Some(ms) if ms * 1_000_000 > defaults.watchdog_ns => bail!(
-            "--watchdog-ms {ms}: at most {} ms in {} mode",
-            defaults.watchdog_ns / 1_000_000,
-            mode.name()
-        ),
+        Some(ms) if ms > WATCHDOG_MAX_MS => {
+            bail!("--watchdog-ms {ms}: at most {WATCHDOG_MAX_MS} ms (one hour)")
+        }
         Some(ms) => ms * 1_000_000,
         None => defaults.watchdog_ns,
     };
@@ -202,6 +221,7 @@ pub fn run(cmd: &RunCmd) -> Result<ExitCode> {
         cpu: parse_pin(&cmd.pin, amsim_ipc::sched::available_cpus())?,
         fifo: cmd.fifo,
     };
+    let envelope = envelope(cmd, &loaded.scenario)?;
     std::fs::create_dir_all(&cmd.out).with_context(|| format!("creating {}", cmd.out.display()))?;
     let opts = RunOptions {
         mode,
@@ -216,6 +236,7 @@ pub fn run(cmd: &RunCmd) -> Result<ExitCode> {
         placement,
         exe: std::env::current_exe().context("locating the amsim executable")?,
         handshake_timeout: Duration::from_secs(20),
+        envelope: Some(envelope),
     };
     let csv_path = cmd.out.join(format!("{}.csv", cmd.controller.name()));
     let json_path = cmd.out.join("run.json");
@@ -244,6 +265,13 @@ pub fn run(cmd: &RunCmd) -> Result<ExitCode> {
             "sensor-to-actuator latency: p50 {:.1} µs, p99 {:.1} µs, p99.9 {:.1} µs, max {:.1} µs",
             s.p50_us, s.p99_us, s.p999_us, s.max_us
         );
+        if p.commands_clamped > 0 {
+            println!(
+                "commands clamped to the envelope: {} (first at sample {})",
+                p.commands_clamped,
+                p.first_clamped_sample.unwrap_or(0)
+            );
+        }
         if mode == Mode::Realtime {
             println!(
                 "deadline misses: {} ({} late commands); other processes used {:.0}% of the CPUs",
@@ -262,6 +290,14 @@ pub fn run(cmd: &RunCmd) -> Result<ExitCode> {
         tracing::warn!(
             files = r.files_left,
             "shared-memory files of this run remain"
+        );
+    }
+    if let Some(s) = &r.machine_stall {
+        eprintln!(
+            "warning: machine stall: every node stopped running for {:.3} s at once (the \
+             machine or VM was paused or starved, not a node failure; each node's longest \
+             stall in run.json)",
+            s.seconds
         );
     }
     if let Some(why) = &r.shared_memory_fault {
@@ -293,6 +329,27 @@ pub fn run(cmd: &RunCmd) -> Result<ExitCode> {
         return Ok(ExitCode::from(3));
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// The command envelope of `cmd` for `scenario` (its default where a limit is not given).
+fn envelope(cmd: &RunCmd, scenario: &amsim_controller::Scenario) -> Result<Envelope> {
+    let mut e = Envelope::default_for(scenario);
+    for (flag, given, slot) in [
+        ("--max-thrust", cmd.max_thrust, &mut e.max_thrust),
+        ("--max-torque", cmd.max_torque, &mut e.max_torque),
+    ] {
+        if let Some(v) = given {
+            if !(v.is_finite() && v > 0.0) {
+                bail!("{flag} {v}: must be a finite number > 0");
+            }
+            *slot = v;
+        }
+    }
+    e.policy = match cmd.bad_command {
+        BadCommandArg::Stop => CommandPolicy::Stop,
+        BadCommandArg::Clamp => CommandPolicy::Clamp,
+    };
+    Ok(e)
 }
 
 fn write_json(path: &std::path::Path, value: &impl serde::Serialize) -> Result<()> {

@@ -1,8 +1,9 @@
 //! `amsim`: reproduce the CNGFTSM + ESO aerial-manipulator study, run single controllers,
 //! inspect scenarios.
 //!
-//! Exit codes: 0 success; 1 bad input or I/O failure; 3 a run diverged (its partial outputs
-//! are still written).
+//! Exit codes: 0 success; 1 bad input or I/O failure; 2 bad command-line arguments (clap:
+//! unknown option, missing or malformed value); 3 a run diverged (its partial outputs are
+//! still written); 130 interrupted (`amsim run`).
 
 use amsim::law_arg::LawParser;
 use amsim::scenario_source;
@@ -24,9 +25,13 @@ use std::process::ExitCode;
         amsim_controller::law_text!(other_labels, ", ")
     )
 )]
+#[command(args_conflicts_with_subcommands = true)]
 struct Cli {
     #[command(subcommand)]
     command: Option<Command>,
+    /// Without a subcommand, `amsim` is `amsim compare`, and takes its options.
+    #[command(flatten)]
+    compare: RunArgs,
 }
 
 #[derive(Subcommand)]
@@ -127,11 +132,21 @@ fn main() -> ExitCode {
         )
         .with_writer(std::io::stderr)
         .init();
-    let cli = Cli::parse();
-    let result = match cli.command.unwrap_or(Command::Compare(RunArgs {
-        out: PathBuf::from("out"),
-        ..RunArgs::default()
-    })) {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            // Exit 2 for argument errors (clap's convention), 0 for --help/--version; a huge
+            // bad value is cut in the message, not echoed back whole.
+            let text = amsim_controller::echo::cut_lines(&e.render().to_string());
+            if e.use_stderr() {
+                eprint!("{text}");
+            } else {
+                print!("{text}");
+            }
+            return ExitCode::from(e.exit_code().clamp(0, 255) as u8);
+        }
+    };
+    let result = match cli.command.unwrap_or(Command::Compare(cli.compare)) {
         Command::Compare(args) => run_study(&args, &ControllerKind::ALL),
         Command::Simulate { controller, run } => run_study(&run, &[controller]),
         Command::Sweep(cmd) => amsim::sweep::command::run(&cmd),
@@ -154,7 +169,10 @@ fn main() -> ExitCode {
     match result {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!(
+                "error: {}",
+                amsim_controller::echo::cut_lines(&format!("{e:#}"))
+            );
             ExitCode::FAILURE
         }
     }

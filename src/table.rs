@@ -18,6 +18,11 @@ fn opt_s(v: Option<f64>) -> String {
     v.map_or_else(|| "none".to_string(), |t| format!("{t:.3}"))
 }
 
+/// A window metric with `decimals` digits, or "—" for a window the run never reached.
+fn opt_w(v: Option<f64>, decimals: usize) -> String {
+    v.map_or_else(|| "—".to_string(), |x| format!("{x:.decimals$}"))
+}
+
 fn grid(cells: &[Vec<String>]) -> String {
     let mut out = String::new();
     let n = cells[0].len();
@@ -87,20 +92,20 @@ pub fn render(rows: &[Row<'_>], paper_stages: bool) -> String {
         fig10.push(vec![
             r.label.to_string(),
             opt_s(f.convergence),
-            format!("{:.5}", f.anti_interference),
-            format!("{:.5}", f.stability),
-            format!("{:.5}", f.anti_interference_late),
-            format!("{:.5}", f.stability_late),
+            opt_w(f.anti_interference, 5),
+            opt_w(f.stability, 5),
+            opt_w(f.anti_interference_late, 5),
+            opt_w(f.stability_late, 5),
         ]);
         req.push(vec![
             r.label.to_string(),
-            format!("{:.4}", m.rho_max.approach),
-            format!("{:.4}", m.rho_max.tracking),
-            format!("{:.4}", m.rho_max.stable_late),
+            opt_w(m.rho_max.approach, 4),
+            opt_w(m.rho_max.tracking, 4),
+            opt_w(m.rho_max.stable_late, 4),
             opt_s(m.force.settle_time),
-            format!("{:.4}", m.force.max_error_stable),
-            format!("{:.4}", m.observer.max_error_d_stable_late[2]),
-            format!("{:.3}", m.observer.delay_d[2]),
+            opt_w(m.force.max_error_stable, 4),
+            opt_w(m.observer.max_error_d_stable_late.map(|e| e[2]), 4),
+            opt_w(m.observer.delay_d.map(|d| d[2]), 3),
         ]);
     }
     let mut out = String::new();

@@ -8,12 +8,17 @@ use amsim_ipcbench::spec::{Scenario, Transport};
 use std::collections::BTreeSet;
 use std::process::Command;
 
-fn shm_files() -> BTreeSet<String> {
+/// The shared-memory files of the iceoryx2 domains that process `pid` created (every domain
+/// of amsim is named `amsim<pid>x…`, see `amsim_ipc::Domain::unique`): only this test's own
+/// run, never another amsim run on the machine.
+fn shm_files_of(pid: u32) -> BTreeSet<String> {
+    let stem = format!("amsim{pid}x");
     std::fs::read_dir("/dev/shm")
         .into_iter()
         .flatten()
         .flatten()
         .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with(&stem))
         .collect()
 }
 
@@ -21,12 +26,15 @@ fn shm_files() -> BTreeSet<String> {
 fn quick_benchmark_measures_every_transport_plausibly() {
     let out = std::env::temp_dir().join(format!("amsim-bench-ipc-test-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
-    let before = shm_files();
-    let run = Command::new(env!("CARGO_BIN_EXE_amsim"))
+    let child = Command::new(env!("CARGO_BIN_EXE_amsim"))
         .args(["bench", "ipc", "--quick", "--out"])
         .arg(&out)
-        .output()
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
         .expect("amsim runs");
+    let bench_pid = child.id();
+    let run = child.wait_with_output().expect("amsim runs");
     let stdout = String::from_utf8_lossy(&run.stdout);
     let stderr = String::from_utf8_lossy(&run.stderr);
     assert!(
@@ -124,11 +132,7 @@ fn quick_benchmark_measures_every_transport_plausibly() {
         let len = std::fs::metadata(out.join(f)).map(|m| m.len()).unwrap_or(0);
         assert!(len > 0, "{f} missing");
     }
-    let left: Vec<String> = shm_files()
-        .difference(&before)
-        .filter(|f| f.starts_with("amsim"))
-        .cloned()
-        .collect();
+    let left = shm_files_of(bench_pid);
     assert!(left.is_empty(), "shared memory left behind: {left:?}");
     let _ = std::fs::remove_dir_all(&out);
 }

@@ -1,13 +1,12 @@
 //! End-to-end tests of the `amsim` binary: outputs, bit-identical CSVs, errors, exit codes.
 
 use amsim_controller::{simulate, ControllerKind, Scenario};
-use std::path::PathBuf;
 
 mod common;
 
 use common::amsim;
 
-fn temp_dir(name: &str) -> PathBuf {
+fn temp_dir(name: &str) -> common::Scratch {
     common::temp_dir("cli", name)
 }
 

@@ -37,7 +37,7 @@ fn reference() -> &'static (PathBuf, String) {
         let mut args = SMALL_SWEEP.to_vec();
         args.extend(["--out", "full"]);
         let stdout = ok(&amsim(&dir, &args), "unsharded");
-        (dir, printed_table(&stdout))
+        (common::keep_until_exit(dir), printed_table(&stdout))
     })
 }
 

@@ -28,21 +28,16 @@ fn at(rows: &[Sample], t: f64) -> &Sample {
 #[test]
 fn cngftsm_meets_the_position_and_force_requirements() {
     let (_, m) = run(ControllerKind::Cngftsm);
-    assert!(
-        m.rho_max.approach <= 0.1,
-        "rho in approach: {}",
-        m.rho_max.approach
+    let reached = "the 50 s run reaches every window";
+    let rho = m.rho_max;
+    let (approach, tracking, stable_late) = (
+        rho.approach.expect(reached),
+        rho.tracking.expect(reached),
+        rho.stable_late.expect(reached),
     );
-    assert!(
-        m.rho_max.tracking <= 0.1,
-        "rho in tracking: {}",
-        m.rho_max.tracking
-    );
-    assert!(
-        m.rho_max.stable_late <= 0.1,
-        "rho 21-50 s: {}",
-        m.rho_max.stable_late
-    );
+    assert!(approach <= 0.1, "rho in approach: {approach}");
+    assert!(tracking <= 0.1, "rho in tracking: {tracking}");
+    assert!(stable_late <= 0.1, "rho 21-50 s: {stable_late}");
     let settle = m.force.settle_time.expect("force settles");
     assert!(settle < 11.0, "force within ±5 % only from {settle} s");
 }
@@ -94,13 +89,14 @@ fn eso_error_in_the_stable_stage_matches_the_analytic_bound() {
     let analytic = amp * num / den;
     assert!((analytic - 0.10025).abs() < 1e-4, "{analytic}");
     let (_, m) = run(ControllerKind::Cngftsm);
-    let measured = m.observer.max_error_d_stable_late[2];
+    let measured = m.observer.max_error_d_stable_late.expect("reached")[2];
     assert!(
         measured <= analytic * 1.01 && measured >= analytic * 0.98,
         "ESO z error {measured} vs analytic {analytic}"
     );
     // And its delay is well within the paper's 0.2 s.
-    assert!(m.observer.delay_d[2] < 0.2, "{}", m.observer.delay_d[2]);
+    let delay = m.observer.delay_d.expect("reached")[2];
+    assert!(delay < 0.2, "{delay}");
 }
 
 /// Figure 10 ranks CNGFTSM first on convergence, anti-interference and stability of y.

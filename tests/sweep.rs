@@ -12,7 +12,7 @@ mod common;
 
 use common::{amsim, amsim_env, ok, printed_table};
 
-fn temp_dir(name: &str) -> PathBuf {
+fn temp_dir(name: &str) -> common::Scratch {
     common::temp_dir("sweep", name)
 }
 
@@ -236,7 +236,7 @@ fn fixture() -> &'static (PathBuf, String) {
         for k in 0..3 {
             shard(&dir, k, 3, &format!("s3/{k}"));
         }
-        (dir, printed_table(&stdout))
+        (common::keep_until_exit(dir), printed_table(&stdout))
     })
 }
 

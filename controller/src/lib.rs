@@ -12,6 +12,7 @@
 pub mod closed_loop;
 pub mod contact_metrics;
 pub mod discretize;
+pub mod echo;
 pub mod gains;
 pub mod law;
 pub mod metrics;

@@ -13,7 +13,8 @@ pub struct MetricsConfig {
     /// Effective arm length L beyond the body, m (ρ = ‖error‖ / L).
     #[serde(deserialize_with = "validate::positive")]
     pub arm_length: f64,
-    /// Settle bands, m.
+    /// Settle bands, m (each finite and > 0).
+    #[serde(deserialize_with = "validate::positive_list")]
     pub settle_bands: Vec<f64>,
     /// Relative force tolerance (0.05 = ±5 %).
     #[serde(deserialize_with = "validate::positive")]
@@ -69,62 +70,63 @@ pub struct SettleTimes {
     pub xyz: Option<f64>,
 }
 
-/// A value per stage window.
+/// A value per stage window; `None` (`null` in `metrics.json`, "—" in tables) for a window
+/// that the run never reached (a short run, or one that diverged before it).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
 pub struct PerStage {
     /// Approach window (approach_start … tracking_start).
-    pub approach: f64,
+    pub approach: Option<f64>,
     /// Tracking stage.
-    pub tracking: f64,
+    pub tracking: Option<f64>,
     /// Stable stage.
-    pub stable: f64,
+    pub stable: Option<f64>,
     /// Late stable window.
-    pub stable_late: f64,
+    pub stable_late: Option<f64>,
 }
 
-/// Force-regulation metrics.
+/// Force-regulation metrics (window maxima `None` for a window never reached).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ForceMetrics {
     /// First t ≥ tracking_start after which |F − F_d| ≤ tol·|F_d| to the end.
     pub settle_time: Option<f64>,
     /// max |F − F_d| in the tracking stage, N.
-    pub max_error_tracking: f64,
+    pub max_error_tracking: Option<f64>,
     /// max |F − F_d| in the stable stage, N.
-    pub max_error_stable: f64,
+    pub max_error_stable: Option<f64>,
     /// max |F − F_d| in the late stable window, N.
-    pub max_error_stable_late: f64,
+    pub max_error_stable_late: Option<f64>,
 }
 
-/// Figure 10's indices on y.
+/// Figure 10's indices on y (each `None` unless the run reached every window it averages).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Figure10 {
     /// Convergence: settle time of y in the first band, s.
     pub convergence: Option<f64>,
     /// Anti-interference: mean over approach/tracking/stable of max |e_y|, m.
-    pub anti_interference: f64,
+    pub anti_interference: Option<f64>,
     /// The same with the late stable window.
-    pub anti_interference_late: f64,
+    pub anti_interference_late: Option<f64>,
     /// Stability: mean over the stages of half the peak-to-peak of y, m.
-    pub stability: f64,
+    pub stability: Option<f64>,
     /// The same with the late stable window.
-    pub stability_late: f64,
+    pub stability_late: Option<f64>,
 }
 
-/// Observer accuracy.
+/// Observer accuracy (each `None` for a window never reached).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ObserverMetrics {
     /// max |D̂/m − D/m| per position channel in the stable stage, m/s².
-    pub max_error_d_stable: [f64; 3],
+    pub max_error_d_stable: Option<[f64; 3]>,
     /// The same in the late stable window.
-    pub max_error_d_stable_late: [f64; 3],
+    pub max_error_d_stable_late: Option<[f64; 3]>,
     /// max |L̂ − L| per attitude channel in the stable stage, rad/s².
-    pub max_error_l_stable: [f64; 3],
+    pub max_error_l_stable: Option<[f64; 3]>,
     /// The same in the late stable window.
-    pub max_error_l_stable_late: [f64; 3],
+    pub max_error_l_stable_late: Option<[f64; 3]>,
     /// Best-fit delay of D̂/m behind D/m (late stable window), s.
-    pub delay_d: [f64; 3],
+    pub delay_d: Option<[f64; 3]>,
     /// Best-fit delay of L̂ behind L (late stable window), s.
-    pub delay_l: [f64; 3],
+    pub delay_l: Option<[f64; 3]>,
 }
 
 /// Every metric of one run.
@@ -156,14 +158,23 @@ fn in_window(t: f64, w: (f64, f64)) -> bool {
     t >= w.0 && t < w.1
 }
 
-fn max_over<F: Fn(&Sample) -> f64>(rows: &[Sample], w: (f64, f64), f: F) -> f64 {
-    rows.iter()
-        .filter(|r| in_window(r.t, w))
-        .map(f)
-        .fold(0.0, f64::max)
+/// Whether any row lies in `w` (a window the run reached).
+fn reached(rows: &[Sample], w: (f64, f64)) -> bool {
+    rows.iter().any(|r| in_window(r.t, w))
 }
 
-fn half_peak_to_peak<F: Fn(&Sample) -> f64>(rows: &[Sample], w: (f64, f64), f: F) -> f64 {
+/// The maximum of `f` over the rows in `w`; `None` if no row is in `w`.
+fn max_over<F: Fn(&Sample) -> f64>(rows: &[Sample], w: (f64, f64), f: F) -> Option<f64> {
+    reached(rows, w).then(|| {
+        rows.iter()
+            .filter(|r| in_window(r.t, w))
+            .map(f)
+            .fold(0.0, f64::max)
+    })
+}
+
+/// Half the peak-to-peak of `f` over the rows in `w`; `None` if no row is in `w`.
+fn half_peak_to_peak<F: Fn(&Sample) -> f64>(rows: &[Sample], w: (f64, f64), f: F) -> Option<f64> {
     let (lo, hi) = rows
         .iter()
         .filter(|r| in_window(r.t, w))
@@ -171,11 +182,27 @@ fn half_peak_to_peak<F: Fn(&Sample) -> f64>(rows: &[Sample], w: (f64, f64), f: F
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
             (lo.min(v), hi.max(v))
         });
-    if lo.is_finite() && hi.is_finite() {
-        0.5 * (hi - lo)
+    if !reached(rows, w) {
+        None
+    } else if lo.is_finite() && hi.is_finite() {
+        Some(0.5 * (hi - lo))
     } else {
-        0.0
+        Some(0.0)
     }
+}
+
+/// The mean of three window values; `None` unless all three windows were reached.
+fn mean3(a: Option<f64>, b: Option<f64>, c: Option<f64>) -> Option<f64> {
+    Some((a? + b? + c?) / 3.0)
+}
+
+/// A per-channel value over a window, `None` if the window was never reached.
+fn per_channel(
+    rows: &[Sample],
+    w: (f64, f64),
+    f: impl Fn(usize) -> f64 + Copy,
+) -> Option<[f64; 3]> {
+    reached(rows, w).then(|| [0, 1, 2].map(f))
 }
 
 /// Whether `err` is outside `band` (NaN counts as outside).
@@ -259,10 +286,10 @@ pub fn compute(rows: &[Sample], cfg: &MetricsConfig, ref_pos: [f64; 3], h: f64) 
         .collect::<Vec<_>>();
     let l = cfg.arm_length;
     let rho_max = PerStage {
-        approach: max_over(rows, win.approach, e3) / l,
-        tracking: max_over(rows, win.tracking, eyz) / l,
-        stable: max_over(rows, win.stable, eyz) / l,
-        stable_late: max_over(rows, win.stable_late, eyz) / l,
+        approach: max_over(rows, win.approach, e3).map(|v| v / l),
+        tracking: max_over(rows, win.tracking, eyz).map(|v| v / l),
+        stable: max_over(rows, win.stable, eyz).map(|v| v / l),
+        stable_late: max_over(rows, win.stable_late, eyz).map(|v| v / l),
     };
 
     let ferr = |r: &Sample| (r.F - r.F_d).abs();
@@ -282,16 +309,18 @@ pub fn compute(rows: &[Sample], cfg: &MetricsConfig, ref_pos: [f64; 3], h: f64) 
     let at = max_over(rows, win.tracking, ey);
     let figure10_y = Figure10 {
         convergence: settle.first().and_then(|s| s.y),
-        anti_interference: (aa + at + max_over(rows, win.stable, ey)) / 3.0,
-        anti_interference_late: (aa + at + max_over(rows, win.stable_late, ey)) / 3.0,
-        stability: (half_peak_to_peak(rows, win.approach, y)
-            + half_peak_to_peak(rows, win.tracking, y)
-            + half_peak_to_peak(rows, win.stable, y))
-            / 3.0,
-        stability_late: (half_peak_to_peak(rows, win.approach, y)
-            + half_peak_to_peak(rows, win.tracking, y)
-            + half_peak_to_peak(rows, win.stable_late, y))
-            / 3.0,
+        anti_interference: mean3(aa, at, max_over(rows, win.stable, ey)),
+        anti_interference_late: mean3(aa, at, max_over(rows, win.stable_late, ey)),
+        stability: mean3(
+            half_peak_to_peak(rows, win.approach, y),
+            half_peak_to_peak(rows, win.tracking, y),
+            half_peak_to_peak(rows, win.stable, y),
+        ),
+        stability_late: mean3(
+            half_peak_to_peak(rows, win.approach, y),
+            half_peak_to_peak(rows, win.tracking, y),
+            half_peak_to_peak(rows, win.stable_late, y),
+        ),
     };
 
     type Pick = fn(&Sample) -> f64;
@@ -306,10 +335,16 @@ pub fn compute(rows: &[Sample], cfg: &MetricsConfig, ref_pos: [f64; 3], h: f64) 
         (|r| r.Lhat_psi, |r| r.L_psi),
     ];
     let max_err = |pairs: &[(Pick, Pick); 3], w| {
-        pairs.map(|(e, t)| max_over(rows, w, |r| (e(r) - t(r)).abs()))
+        per_channel(rows, w, |i| {
+            let (e, t) = pairs[i];
+            max_over(rows, w, |r| (e(r) - t(r)).abs()).unwrap_or(0.0)
+        })
     };
     let delay = |pairs: &[(Pick, Pick); 3]| {
-        pairs.map(|(e, t)| best_delay(rows, win.stable_late, h, cfg.max_delay, e, t))
+        per_channel(rows, win.stable_late, |i| {
+            let (e, t) = pairs[i];
+            best_delay(rows, win.stable_late, h, cfg.max_delay, e, t)
+        })
     };
     let observer = ObserverMetrics {
         max_error_d_stable: max_err(&d_pairs, win.stable),
@@ -374,11 +409,8 @@ mod tests {
             h,
         );
         let m = compute(&rows, &MetricsConfig::default(), [0.0; 3], h);
-        assert!(
-            (m.observer.delay_d[2] - lag).abs() < 1.5e-3,
-            "{}",
-            m.observer.delay_d[2]
-        );
+        let delay = m.observer.delay_d.expect("window reached")[2];
+        assert!((delay - lag).abs() < 1.5e-3, "{delay}");
     }
 
     #[test]
@@ -400,5 +432,48 @@ mod tests {
         );
         let m = compute(&rows, &MetricsConfig::default(), [0.0; 3], h);
         assert!((m.force.settle_time.unwrap() - 12.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn windows_the_run_never_reached_are_none_not_zero() {
+        // 5 s of rows: the approach window (3-10 s) is reached, tracking (10-20 s) and the
+        // stable stages (from 20 s) are not.
+        let h = 0.01;
+        let rows = rows_from(
+            |t| Sample {
+                t,
+                y: 1.3,
+                z: 1.0,
+                ..Default::default()
+            },
+            500,
+            h,
+        );
+        let m = compute(&rows, &MetricsConfig::default(), [0.0, 1.0, 1.0], h);
+        let rho = m.rho_max.approach.expect("approach reached");
+        assert!((rho - 0.3 / 0.2).abs() < 1e-12, "{rho}");
+        assert_eq!(m.rho_max.tracking, None);
+        assert_eq!(m.rho_max.stable, None);
+        assert_eq!(m.rho_max.stable_late, None);
+        assert_eq!(m.force.max_error_tracking, None);
+        assert_eq!(m.force.max_error_stable_late, None);
+        assert_eq!(m.figure10_y.anti_interference, None);
+        assert_eq!(m.figure10_y.stability_late, None);
+        assert_eq!(m.observer.max_error_d_stable_late, None);
+        assert_eq!(m.observer.delay_l, None);
+        let json = serde_json::to_value(&m).unwrap();
+        assert!(json["rho_max"]["stable"].is_null(), "{json}");
+        assert!(json["observer"]["delay_d"].is_null(), "{json}");
+    }
+
+    #[test]
+    fn settle_bands_must_be_finite_and_positive() {
+        for bad in ["[nan]", "[0.0]", "[-0.02]", "[0.02, inf]"] {
+            let text = format!("settle_bands = {bad}");
+            let e = toml::from_str::<MetricsConfig>(&text).unwrap_err();
+            assert!(e.to_string().contains("settle_bands"), "{bad}: {e}");
+        }
+        let ok: MetricsConfig = toml::from_str("settle_bands = [0.01, 0.1]").unwrap();
+        assert_eq!(ok.settle_bands, vec![0.01, 0.1]);
     }
 }

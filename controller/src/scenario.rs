@@ -207,7 +207,7 @@ impl Scenario {
     ) -> Result<Self, ScenarioError> {
         let file_err = |e: toml::de::Error| ScenarioError::File {
             source_name: source_name.to_string(),
-            message: e.to_string().trim_end().to_string(),
+            message: crate::echo::cut_lines(e.to_string().trim_end()),
         };
         let mut scenario: Scenario = toml::from_str(text).map_err(file_err)?;
         if !overrides.is_empty() {
@@ -217,8 +217,8 @@ impl Scenario {
                 scenario =
                     Scenario::deserialize(toml::Value::Table(table.clone())).map_err(|e| {
                         ScenarioError::Override {
-                            arg: arg.clone(),
-                            message: e.message().trim_end().to_string(),
+                            arg: crate::echo::cut(arg).into_owned(),
+                            message: crate::echo::cut_lines(e.message().trim_end()),
                         }
                     })?;
             }
@@ -287,8 +287,8 @@ impl Scenario {
 
 fn apply_override(table: &mut toml::Table, arg: &str) -> Result<(), ScenarioError> {
     let err = |message: String| ScenarioError::Override {
-        arg: arg.to_string(),
-        message,
+        arg: crate::echo::cut(arg).into_owned(),
+        message: crate::echo::cut_lines(&message),
     };
     let (key, raw) = arg
         .split_once('=')

@@ -66,6 +66,7 @@ fn opts(mode: Mode, sc: &Scenario, placement: Placement, out: &std::path::Path) 
         placement,
         exe: node_exe(),
         handshake_timeout: Duration::from_secs(30),
+        envelope: None,
     }
 }
 

@@ -123,8 +123,11 @@ pub struct CommandMsg {
     pub ref_psi_force_rate: [f64; 3],
     /// 1 if the x channel is in force mode.
     pub force_mode: u8,
+    /// 1 if the controller's own law computed a non-finite command (a divergence of the law,
+    /// reported as such); a non-finite command without this mark did not come from the law.
+    pub law_diverged: u8,
     /// Padding (always 0).
-    pub _pad: [u8; 7],
+    pub _pad: [u8; 6],
     /// φ_d, θ_d.
     pub desired_angles: [f64; 2],
     /// Sliding variables.
@@ -150,7 +153,8 @@ impl CommandMsg {
             ref_pos: r.pos,
             ref_psi_force_rate: [r.psi, r.force, r.force_rate],
             force_mode: u8::from(r.force_mode),
-            _pad: [0; 7],
+            law_diverged: u8::from(out.command.u.iter().any(|v| !v.is_finite())),
+            _pad: [0; 6],
             desired_angles: [out.diagnostics.phi_d, out.diagnostics.theta_d],
             s: out.diagnostics.s,
             chain_ns: [est.meas_sent_ns, est.obs_recv_ns, est.sent_ns],
@@ -213,6 +217,12 @@ pub struct StatusMsg {
     pub cpu: i32,
     /// SCHED_FIFO priority obtained, 0 if none.
     pub fifo: i32,
+    /// Stalls of the node so far (its process did not run for a while, [`crate::node::stall`]).
+    pub stalls: u64,
+    /// Its longest stall, ns.
+    pub stall_longest_ns: u64,
+    /// When its longest stall ended, monotonic ns.
+    pub stall_longest_end_ns: u64,
 }
 
 /// Life-cycle phases of the control and status blackboards.

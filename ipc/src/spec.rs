@@ -55,6 +55,87 @@ impl Timing {
     }
 }
 
+/// What the plant does with a command outside the [`Envelope`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum CommandPolicy {
+    /// End the run at the first bad command (exit 1, naming the sending node and the sample).
+    #[default]
+    Stop,
+    /// Clamp each input to its limit, apply it and count it (`run.json`: `plant.commands_clamped`).
+    /// A non-finite command cannot be clamped: it always stops the run.
+    Clamp,
+}
+
+impl CommandPolicy {
+    /// Lower-case name.
+    pub fn name(self) -> &'static str {
+        match self {
+            CommandPolicy::Stop => "stop",
+            CommandPolicy::Clamp => "clamp",
+        }
+    }
+}
+
+/// The commands the plant node accepts (docs/ipc-protocol.md, "Command envelope"): every input
+/// finite, |U1| ≤ `max_thrust`, |U2|, |U3|, |U4| ≤ `max_torque` (the torque inputs of MODEL.md
+/// §1, whose torques are l·U).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Envelope {
+    /// Largest |U1|, N.
+    pub max_thrust: f64,
+    /// Largest |U2|, |U3|, |U4|, N.
+    pub max_torque: f64,
+    /// What to do with a command outside.
+    pub policy: CommandPolicy,
+}
+
+/// The default limit of |U1| in multiples of the scenario's hover thrust m·g. The paper and
+/// wall runs of all five laws reach at most 7.5 m g (docs/ipc-protocol.md, "Command
+/// envelope"): 13 times below.
+pub const THRUST_HOVER_MULTIPLE: f64 = 100.0;
+
+/// The default limit of |U2|, |U3|, |U4| in multiples of m·g. The paper runs reach up to
+/// 902 m g (GFTSM's U2; the torque inputs are the torques divided by the arm l, MODEL.md
+/// §1 and eq. 25 in §5): 11 times below. A command no plausible law sends (10¹² N)
+/// is still refused.
+pub const TORQUE_HOVER_MULTIPLE: f64 = 10_000.0;
+
+impl Envelope {
+    /// The default envelope of `scenario` ([`THRUST_HOVER_MULTIPLE`] and
+    /// [`TORQUE_HOVER_MULTIPLE`] × the nominal m g, policy stop).
+    pub fn default_for(scenario: &Scenario) -> Self {
+        let hover = scenario.plant.m * scenario.plant.g;
+        Self {
+            max_thrust: THRUST_HOVER_MULTIPLE * hover,
+            max_torque: TORQUE_HOVER_MULTIPLE * hover,
+            policy: CommandPolicy::Stop,
+        }
+    }
+
+    /// The limit of input `i` (0 = U1).
+    pub fn limit(&self, i: usize) -> f64 {
+        if i == 0 {
+            self.max_thrust
+        } else {
+            self.max_torque
+        }
+    }
+
+    /// The first input of `u` outside the envelope, if any: `(index, value)`.
+    pub fn violation(&self, u: &[f64; 4]) -> Option<(usize, f64)> {
+        u.iter()
+            .enumerate()
+            .find(|&(i, v)| !(v.abs() <= self.limit(i)))
+            .map(|(i, &v)| (i, v))
+    }
+
+    /// `u` with each input clamped to its limit (finite inputs only).
+    pub fn clamp(&self, u: [f64; 4]) -> [f64; 4] {
+        std::array::from_fn(|i| u[i].clamp(-self.limit(i), self.limit(i)))
+    }
+}
+
 /// Per-role CPU placement and scheduling.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub struct Placement {
@@ -83,6 +164,10 @@ pub struct RunSpec {
     pub log_path: PathBuf,
     /// Where the plant writes its timing report (JSON).
     pub report_path: PathBuf,
+    /// The commands the plant accepts (absent in specs of older runs: the default of the
+    /// scenario is then used).
+    #[serde(default)]
+    pub envelope: Option<Envelope>,
 }
 
 impl RunSpec {
@@ -120,4 +205,35 @@ pub fn scenario_toml(scenario: &Scenario) -> Result<String> {
         ));
     }
     Ok(text)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_envelope_names_the_first_input_outside_and_clamps_to_the_limits() {
+        let e = Envelope {
+            max_thrust: 100.0,
+            max_torque: 10.0,
+            policy: CommandPolicy::Clamp,
+        };
+        assert_eq!(e.violation(&[99.0, -10.0, 10.0, 0.0]), None);
+        assert_eq!(e.violation(&[101.0, 0.0, 0.0, 0.0]), Some((0, 101.0)));
+        assert_eq!(e.violation(&[1.0, 0.0, -10.5, 0.0]), Some((2, -10.5)));
+        let nan = e
+            .violation(&[1.0, 0.0, 0.0, f64::NAN])
+            .expect("NaN is outside");
+        assert_eq!(nan.0, 3);
+        assert_eq!(
+            e.violation(&[f64::INFINITY, 0.0, 0.0, 0.0]),
+            Some((0, f64::INFINITY))
+        );
+        assert_eq!(e.clamp([1e12, -30.0, 5.0, 0.0]), [100.0, -10.0, 5.0, 0.0]);
+        let d = Envelope::default_for(&Scenario::paper());
+        let hover = 1.8 * 9.8;
+        assert!((d.max_thrust - 100.0 * hover).abs() < 1e-9, "{d:?}");
+        assert!((d.max_torque - 10_000.0 * hover).abs() < 1e-6, "{d:?}");
+        assert_eq!(d.policy, CommandPolicy::Stop);
+    }
 }

@@ -11,8 +11,10 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum DisturbanceTerm {
-    /// Contributes nothing.
-    None,
+    /// Contributes nothing. (A struct variant with no fields, not a unit variant: serde lets
+    /// unknown keys through on unit variants of a tagged enum, and `{kind = "none", value = 3}`
+    /// must be refused, not read as "none" with `value` dropped.)
+    None {},
     /// A constant value.
     Constant {
         /// The value (m/s² or rad/s²).
@@ -84,7 +86,7 @@ impl DisturbanceTerm {
     /// The term with its value multiplied by `f` at every instant.
     pub fn scaled(&self, f: f64) -> Self {
         match *self {
-            Self::None => Self::None,
+            Self::None {} => Self::None {},
             Self::Constant { value } => Self::Constant { value: value * f },
             Self::Paper {
                 base,
@@ -117,7 +119,7 @@ impl DisturbanceTerm {
     #[inline]
     pub fn eval(&self, t: f64) -> f64 {
         match *self {
-            Self::None => 0.0,
+            Self::None {} => 0.0,
             Self::Constant { value } => value,
             Self::Paper {
                 base,
@@ -241,7 +243,7 @@ impl DisturbanceProfile {
             let terms: Vec<DisturbanceTerm> = terms
                 .iter()
                 .copied()
-                .filter(|t| *t != DisturbanceTerm::None)
+                .filter(|t| *t != DisturbanceTerm::None {})
                 .collect();
             channel_list[i] = match lists.iter().position(|l| *l == terms) {
                 Some(j) => j,
@@ -331,7 +333,7 @@ mod tests {
 
     #[test]
     fn scenario_syntax_rejects_unknown_fields_and_kinds() {
-        #[derive(Deserialize, Debug)]
+        #[derive(Deserialize, Serialize, Debug)]
         #[allow(dead_code)]
         struct W {
             d: Vec<DisturbanceTerm>,
@@ -340,5 +342,15 @@ mod tests {
         assert_eq!(ok.d, vec![DisturbanceTerm::Constant { value: 2.0 }]);
         assert!(toml::from_str::<W>(r#"d = [{ kind = "constant", valu = 2 }]"#).is_err());
         assert!(toml::from_str::<W>(r#"d = [{ kind = "gust", value = 2 }]"#).is_err());
+        let none: W = toml::from_str(r#"d = [{ kind = "none" }]"#).unwrap();
+        assert_eq!(none.d, vec![DisturbanceTerm::None {}]);
+        let e = toml::from_str::<W>(r#"d = [{ kind = "none", value = 3 }]"#).unwrap_err();
+        assert!(e.to_string().contains("value"), "{e}");
+        // It still writes as `kind = "none"` alone.
+        let text = toml::to_string(&none).unwrap();
+        assert!(
+            text.contains(r#"kind = "none""#) && !text.contains("value"),
+            "{text}"
+        );
     }
 }

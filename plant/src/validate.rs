@@ -86,3 +86,16 @@ pub fn nonzero3<'de, D: Deserializer<'de>>(d: D) -> Result<[f64; 3], D::Error> {
         )))
     }
 }
+
+/// A list of finite numbers > 0 (e.g. settle bands: a NaN band would make every channel
+/// "settle" at once).
+pub fn positive_list<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
+    let v = Vec::<f64>::deserialize(d)?;
+    match v.iter().position(|c| !(c.is_finite() && *c > 0.0)) {
+        None => Ok(v),
+        Some(i) => Err(D::Error::custom(format!(
+            "every entry must be a finite number > 0, got {} at index {i}",
+            v[i]
+        ))),
+    }
+}

@@ -3,6 +3,9 @@
 
 #![allow(dead_code)]
 
+pub mod ipc;
+
+use std::ffi::OsStr;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -15,12 +18,42 @@ pub fn amsim(dir: &Path, args: &[&str]) -> Output {
         .expect("amsim runs")
 }
 
-/// A fresh, empty scratch directory `amsim-<suite>-<name>-<pid>` under the system temp dir.
-pub fn temp_dir(suite: &str, name: &str) -> PathBuf {
+/// A fresh, empty scratch directory `amsim-<suite>-<name>-<pid>` under the system temp dir,
+/// removed when the returned guard is dropped (also when the test fails).
+pub fn temp_dir(suite: &str, name: &str) -> Scratch {
     let d = std::env::temp_dir().join(format!("amsim-{suite}-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
-    d
+    Scratch(d)
+}
+
+/// A test's scratch directory: a path that removes its directory when dropped.
+#[derive(Debug)]
+pub struct Scratch(pub PathBuf);
+
+impl std::ops::Deref for Scratch {
+    type Target = PathBuf;
+    fn deref(&self) -> &PathBuf {
+        &self.0
+    }
+}
+
+impl AsRef<Path> for Scratch {
+    fn as_ref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl AsRef<OsStr> for Scratch {
+    fn as_ref(&self) -> &OsStr {
+        self.0.as_os_str()
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
 }
 
 /// Run the `amsim` binary with `args` in `dir`, with the array-task variables of Slurm and
@@ -92,4 +125,27 @@ pub fn assert_same_outputs(a: &Path, b: &Path, what: &str) {
             b.display()
         );
     }
+}
+
+/// Keep `dir` for the rest of the test binary (a fixture shared by its tests) and remove it
+/// when the binary exits (statics are never dropped).
+pub fn keep_until_exit(dir: Scratch) -> PathBuf {
+    static DIRS: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
+    extern "C" fn remove_all() {
+        // Runs once, at exit, after every test; a poisoned lock still holds the paths.
+        let dirs = DIRS.lock().unwrap_or_else(|e| e.into_inner());
+        for d in dirs.iter() {
+            let _ = std::fs::remove_dir_all(d);
+        }
+    }
+    let path = dir.0.clone();
+    std::mem::forget(dir);
+    let mut dirs = DIRS.lock().unwrap_or_else(|e| e.into_inner());
+    if dirs.is_empty() {
+        // SAFETY: `remove_all` is a plain `extern "C" fn()` that does not unwind (it ignores
+        // every error).
+        unsafe { libc::atexit(remove_all) };
+    }
+    dirs.push(path.clone());
+    path
 }

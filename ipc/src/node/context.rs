@@ -1,6 +1,7 @@
 //! What every node has: the run spec, its iceoryx2 node, the control and status blackboards,
 //! the one listener it blocks on — and the node side of the handshake.
 
+use super::stall::StallMeter;
 use crate::error::{IpcError, Result};
 use crate::payload::{ControlMsg, Phase, StatusMsg};
 use crate::role::Role;
@@ -32,8 +33,10 @@ pub struct Context {
     control: EntryHandle<Svc, u64, ControlMsg>,
     status: EntryHandleMut<Svc, u64, StatusMsg>,
     current: StatusMsg,
-    /// When the node last received an input (the watchdog counts from here).
-    pub(super) last_input: Instant,
+    /// When the node last received an input, monotonic ns (the watchdog counts from here).
+    pub(super) last_input_ns: u64,
+    /// This node's own stalls (not counted as the upstream's silence).
+    pub(super) stall: StallMeter,
     _boards: [blackboard::PortFactory<Svc, u64>; 2],
     /// The iceoryx2 node (dropped last).
     pub node: IoxNode<Svc>,
@@ -73,7 +76,8 @@ impl Context {
             control,
             status,
             current,
-            last_input: Instant::now(),
+            last_input_ns: crate::clock::now_ns(),
+            stall: StallMeter::default(),
             _boards: [control_board, status_board],
             node,
         })
@@ -89,6 +93,9 @@ impl Context {
     #[inline]
     pub fn set_done(&mut self, done: u64) {
         self.current.done = done;
+        self.current.stalls = self.stall.count;
+        self.current.stall_longest_ns = self.stall.longest_ns;
+        self.current.stall_longest_end_ns = self.stall.longest_end_ns;
         self.status.update_with_copy(self.current);
     }
 
@@ -120,7 +127,7 @@ impl Context {
             match Phase::from_u32(c.phase) {
                 Phase::Running => {
                     self.set_phase(Phase::Running);
-                    self.last_input = Instant::now();
+                    self.last_input_ns = crate::clock::now_ns();
                     return Ok(Some(c));
                 }
                 Phase::Stopping => return Ok(None),
@@ -146,6 +153,9 @@ impl Context {
 
     /// Record the final phase.
     pub fn finish(&mut self, result: &Result<()>) {
+        self.current.stalls = self.stall.count;
+        self.current.stall_longest_ns = self.stall.longest_ns;
+        self.current.stall_longest_end_ns = self.stall.longest_end_ns;
         self.set_phase(match result {
             Ok(()) => Phase::Done,
             Err(_) => Phase::Failed,

@@ -5,11 +5,12 @@
 //! stop (docs/ipc-protocol.md).
 
 use super::context::Context;
+use super::stall::WAIT_CHUNK;
 use crate::clock::now_ns;
 use crate::error::{IpcError, Result};
 use crate::role::Role;
 use std::path::Path;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 /// What a node wants after it has handled a sample.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -91,7 +92,7 @@ impl Context {
     /// Block until `poll` yields an input, the deadline `due_ns` (monotonic ns) passes, or the
     /// node is told to stop (`Ok(None)`). Fails with [`IpcError::Watchdog`] when no input has
     /// arrived for the watchdog time (checked while waiting without a deadline, and when a
-    /// deadline passes).
+    /// deadline passes); the node's own stalls ([`super::stall`]) do not count as silence.
     pub fn next_input<T>(
         &mut self,
         waiting_for: &'static str,
@@ -99,15 +100,22 @@ impl Context {
         mut poll: impl FnMut() -> Result<Option<T>>,
     ) -> Result<Option<Event<T>>> {
         let watchdog = self.watchdog();
+        self.stall.back(now_ns());
         loop {
             if let Some(input) = poll()? {
-                self.last_input = Instant::now();
+                let now = now_ns();
+                self.last_input_ns = now;
+                self.stall.input(now);
                 return Ok(Some(Event::Input(input)));
             }
             if self.should_stop() {
                 return Ok(None);
             }
-            let silent = self.last_input.elapsed();
+            let silent = Duration::from_nanos(
+                now_ns()
+                    .saturating_sub(self.last_input_ns)
+                    .saturating_sub(self.stall.since_input_ns),
+            );
             let fired = || IpcError::Watchdog {
                 role: self.role,
                 waiting_for,
@@ -128,7 +136,10 @@ impl Context {
                     Duration::from_nanos(due - now)
                 }
             };
+            let wait = wait.min(WAIT_CHUNK);
+            let before = now_ns();
             self.inbox.wait(wait)?;
+            self.stall.waited(before, wait.as_nanos() as u64, now_ns());
         }
     }
 }

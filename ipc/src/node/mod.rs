@@ -15,8 +15,9 @@ pub mod event_loop;
 pub mod observer;
 pub mod plant;
 pub mod plant_report;
+pub mod stall;
 
 pub use context::Context;
 pub use entry::{main_exit_code, parse_args, run, EXIT_WATCHDOG};
 pub use event_loop::{serve, Event, Flow, Node};
-pub use plant_report::{Latencies, PlantReport};
+pub use plant_report::{BadCommand, Latencies, PlantReport};

@@ -3,17 +3,22 @@
 //! it is the clock — sample k is released at `t0 + k·period` on the monotonic clock, and a
 //! command that has not arrived `deadline` after the release is not waited for: the plant holds
 //! the last command, counts a miss and moves on.
+//!
+//! Every command is checked against the run's [`Envelope`] before it is applied: a command
+//! outside ends the run as the failure of the controller node that sent it (policy `stop`), or
+//! is clamped and counted (policy `clamp`). A non-finite command that the controller's law
+//! computed (marked so by the controller) is the law's divergence, as in the in-process loop.
 
 use super::context::Context;
 use super::event_loop::{Flow, Node};
-use super::plant_report::{Hists, PlantReport};
+use super::plant_report::{BadCommand, Hists, PlantReport};
 use crate::clock::{self, now_ns};
 use crate::error::{IpcError, Result};
 use crate::log::AsyncLog;
 use crate::payload::{CommandMsg, MeasurementMsg, WireCommand};
 use crate::role::Role;
 use crate::services::{Intake, Outlet, COMMAND, MEASUREMENT};
-use crate::spec::{Mode, Timing};
+use crate::spec::{CommandPolicy, Envelope, Mode, Timing};
 use amsim_controller::closed_loop::{assemble_sample, ControllerOutput, PlantStack};
 use amsim_controller::Divergence;
 use std::path::PathBuf;
@@ -46,6 +51,7 @@ pub struct PlantNode {
     /// When the loop started (after go), ns; `None` before.
     started: Option<u64>,
     divergence: Option<Divergence>,
+    envelope: Envelope,
 }
 
 impl Node for PlantNode {
@@ -78,6 +84,10 @@ impl Node for PlantNode {
             t0: 0,
             started: None,
             divergence: None,
+            envelope: ctx
+                .spec
+                .envelope
+                .unwrap_or_else(|| Envelope::default_for(&ctx.scenario)),
         })
     }
 
@@ -105,8 +115,20 @@ impl Node for PlantNode {
     }
 
     fn on_input(&mut self, c: CommandMsg) -> Result<Flow> {
-        self.held = c.output();
-        self.end_sample()
+        match screen(&self.envelope, &c, self.k) {
+            Screened::Apply { output, clamped } => {
+                if clamped {
+                    self.report.commands_clamped += 1;
+                    self.report.first_clamped_sample.get_or_insert(self.k);
+                }
+                self.held = output;
+                self.end_sample()
+            }
+            Screened::Refuse(bad) => {
+                self.report.bad_command = Some(bad);
+                Ok(Flow::Finished)
+            }
+        }
     }
 
     /// Realtime: the command missed its deadline; hold the last one.
@@ -154,6 +176,64 @@ impl Node for PlantNode {
         self.write_report()?;
         result.and(flushed)
     }
+}
+
+/// What the plant does with a command ([`screen`]).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Screened {
+    /// Apply this output (`clamped`: its command was clamped to the envelope).
+    Apply {
+        /// The output to hold over the sample.
+        output: ControllerOutput,
+        /// Whether the command was clamped.
+        clamped: bool,
+    },
+    /// Refuse it: the run ends as the failure of the node that sent it.
+    Refuse(BadCommand),
+}
+
+/// Check the command `c` received for sample `k` against `envelope`: inside, it is applied;
+/// outside, it is clamped (policy clamp, finite inputs) or refused. A non-finite command that
+/// the controller's own law computed (`law_diverged`) is applied: the plant then reports the
+/// law's divergence, as the in-process loop does.
+pub fn screen(envelope: &Envelope, c: &CommandMsg, k: u64) -> Screened {
+    const INPUTS: [&str; 4] = ["U1", "U2", "U3", "U4"];
+    let mut output = c.output();
+    let Some((i, value)) = envelope.violation(&output.command.u) else {
+        return Screened::Apply {
+            output,
+            clamped: false,
+        };
+    };
+    let non_finite = output.command.u.iter().any(|v| !v.is_finite());
+    if non_finite && c.law_diverged != 0 {
+        return Screened::Apply {
+            output,
+            clamped: false,
+        };
+    }
+    if !non_finite && envelope.policy == CommandPolicy::Clamp {
+        output.command.u = envelope.clamp(output.command.u);
+        return Screened::Apply {
+            output,
+            clamped: true,
+        };
+    }
+    // Name the first non-finite input if there is one, else the first one outside.
+    let (i, value) = output
+        .command
+        .u
+        .iter()
+        .position(|v| !v.is_finite())
+        .map_or((i, value), |j| (j, output.command.u[j]));
+    Screened::Refuse(BadCommand {
+        from: Role::Controller,
+        sample: k,
+        t: c.t,
+        input: INPUTS[i].to_string(),
+        value,
+        limit: envelope.limit(i),
+    })
 }
 
 impl PlantNode {
@@ -225,5 +305,93 @@ impl PlantNode {
             .map_err(|e| IpcError::json("serializing the plant report", e))?;
         std::fs::write(path, text)
             .map_err(|e| IpcError::io(format!("writing {}", path.display()), e))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn command(u: [f64; 4], law_diverged: bool) -> CommandMsg {
+        CommandMsg {
+            k: 7,
+            t: 0.007,
+            command: WireCommand { u, virt: [0.0; 3] },
+            law_diverged: u8::from(law_diverged),
+            ..CommandMsg::default()
+        }
+    }
+
+    const ENVELOPE: Envelope = Envelope {
+        max_thrust: 100.0,
+        max_torque: 10.0,
+        policy: CommandPolicy::Stop,
+    };
+
+    #[test]
+    fn commands_inside_the_envelope_are_applied_unchanged() {
+        let c = command([50.0, 1.0, -2.0, 3.0], false);
+        let Screened::Apply { output, clamped } = screen(&ENVELOPE, &c, 7) else {
+            panic!("refused")
+        };
+        assert!(!clamped);
+        assert_eq!(output.command.u, [50.0, 1.0, -2.0, 3.0]);
+    }
+
+    #[test]
+    fn a_bad_command_is_blamed_on_the_node_that_sent_it_not_on_the_law() {
+        // Non-finite, not computed by the controller's law (no mark): refused, even with clamp.
+        for policy in [CommandPolicy::Stop, CommandPolicy::Clamp] {
+            let e = Envelope { policy, ..ENVELOPE };
+            let Screened::Refuse(bad) = screen(&e, &command([1.0, 0.0, f64::NAN, 0.0], false), 7)
+            else {
+                panic!("a NaN command was applied");
+            };
+            assert_eq!(
+                (bad.from, bad.sample, bad.input.as_str()),
+                (Role::Controller, 7, "U3")
+            );
+            let msg = bad.describe();
+            assert!(
+                msg.contains("non-finite") && msg.contains("U3 = NaN"),
+                "{msg}"
+            );
+            assert!(!msg.contains("diverged"), "{msg}");
+        }
+        // Finite but absurd (U1 = 1e12): refused under stop, with the limit.
+        let Screened::Refuse(bad) = screen(&ENVELOPE, &command([1e12, 0.0, 0.0, 0.0], false), 7)
+        else {
+            panic!("U1 = 1e12 was applied");
+        };
+        assert_eq!(
+            (bad.input.as_str(), bad.value, bad.limit),
+            ("U1", 1e12, 100.0)
+        );
+        assert!(
+            bad.describe().contains("outside the envelope"),
+            "{}",
+            bad.describe()
+        );
+        // The law's own divergence (marked) is applied: the plant reports it as a divergence.
+        let c = command([f64::NAN, 0.0, 0.0, 0.0], true);
+        assert!(matches!(
+            screen(&ENVELOPE, &c, 7),
+            Screened::Apply { clamped: false, .. }
+        ));
+    }
+
+    #[test]
+    fn the_clamp_policy_clamps_each_input_to_its_limit() {
+        let e = Envelope {
+            policy: CommandPolicy::Clamp,
+            ..ENVELOPE
+        };
+        let Screened::Apply { output, clamped } =
+            screen(&e, &command([1e12, -30.0, 5.0, 11.0], false), 7)
+        else {
+            panic!("refused")
+        };
+        assert!(clamped);
+        assert_eq!(output.command.u, [100.0, -10.0, 5.0, 10.0]);
     }
 }

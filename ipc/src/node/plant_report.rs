@@ -2,6 +2,7 @@
 //! `run.json` by the orchestrator), and the latency histograms it fills.
 
 use crate::payload::CommandMsg;
+use crate::role::Role;
 use crate::stats::{Latency, Summary};
 use serde::{Deserialize, Serialize};
 
@@ -24,6 +25,74 @@ pub struct Latencies {
     pub release_jitter: Summary,
 }
 
+/// A command the plant refused: outside the envelope (docs/ipc-protocol.md, "Command
+/// envelope"), or non-finite without coming from the sender's control law.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BadCommand {
+    /// The node that sent it (the only publisher of the command service).
+    pub from: Role,
+    /// The sample it was for (not logged: the run ends before it).
+    pub sample: u64,
+    /// Its time, s.
+    pub t: f64,
+    /// The first input outside the envelope (`U1` … `U4`).
+    pub input: String,
+    /// Its value (`null` in JSON if not finite; the message says which).
+    #[serde(with = "finite_or_text")]
+    pub value: f64,
+    /// The limit of that input.
+    pub limit: f64,
+}
+
+impl BadCommand {
+    /// What happened, for people (after "node `controller` (pid N) ").
+    pub fn describe(&self) -> String {
+        let what = if self.value.is_finite() {
+            format!(
+                "sent a command outside the envelope: {} = {:e}, limit |{}| ≤ {}                  (amsim run --max-thrust / --max-torque; --bad-command clamp clamps instead)",
+                self.input, self.value, self.input, self.limit
+            )
+        } else {
+            format!(
+                "sent a non-finite command that its control law did not compute: {} = {}                  (damaged or forged on the way)",
+                self.input,
+                if self.value.is_nan() {
+                    "NaN".to_string()
+                } else {
+                    self.value.to_string()
+                }
+            )
+        };
+        format!("{what}; refused by the plant at t = {} s", self.t)
+    }
+}
+
+/// A value that may be non-finite, in JSON: the number, or its text (`"NaN"`, `"inf"`).
+mod finite_or_text {
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    pub fn serialize<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
+        if v.is_finite() {
+            v.serialize(s)
+        } else {
+            v.to_string().serialize(s)
+        }
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        #[derive(Deserialize)]
+        #[serde(untagged)]
+        enum V {
+            N(f64),
+            T(String),
+        }
+        Ok(match V::deserialize(d)? {
+            V::N(v) => v,
+            V::T(t) => t.parse().unwrap_or(f64::NAN),
+        })
+    }
+}
+
 /// What the plant reports at the end of a run (`plant-report.json`, merged into `run.json`).
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]
 pub struct PlantReport {
@@ -43,6 +112,15 @@ pub struct PlantReport {
     pub missed_samples: Vec<u64>,
     /// Realtime: commands that arrived after their deadline (discarded).
     pub late_commands: u64,
+    /// The command that ended the run (policy `stop`, or a non-finite one), if any.
+    #[serde(default)]
+    pub bad_command: Option<BadCommand>,
+    /// Policy `clamp`: commands outside the envelope that were clamped and applied.
+    #[serde(default)]
+    pub commands_clamped: u64,
+    /// Policy `clamp`: the first sample whose command was clamped.
+    #[serde(default)]
+    pub first_clamped_sample: Option<u64>,
     /// Wall time from the first to the last sample, s.
     pub loop_seconds: f64,
     /// Samples per second of wall time.

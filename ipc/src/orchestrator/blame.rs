@@ -82,12 +82,22 @@ pub fn judge(
     })
 }
 
-/// A plant (process `pid`) that exited normally but early without diverging was told to stop
-/// by someone else (e.g. SIGTERM sent to it directly): that is a failure of the plant.
-pub fn plant_ended_early(report: &PlantReport, pid: u32) -> Option<NodeFailure> {
+/// A plant that exited normally but early without diverging either refused a command
+/// outside the envelope — a failure of the node that sent it, the controller — or was told to
+/// stop by someone else (e.g. SIGTERM sent to it directly): a failure of the plant. `pid`
+/// gives a role's process id.
+pub fn plant_ended_early(report: &PlantReport, pid: impl Fn(Role) -> u32) -> Option<NodeFailure> {
+    if let Some(bad) = &report.bad_command {
+        return Some(NodeFailure {
+            node: bad.from,
+            pid: pid(bad.from),
+            at_sample: bad.sample,
+            cause: bad.describe(),
+        });
+    }
     (!report.completed && report.divergence.is_none()).then(|| NodeFailure {
         node: Role::Plant,
-        pid,
+        pid: pid(Role::Plant),
         at_sample: report.rows_logged,
         cause: report
             .failure
@@ -173,6 +183,32 @@ mod tests {
     }
 
     #[test]
+    fn a_refused_command_is_the_failure_of_the_node_that_sent_it() {
+        let p = PlantReport {
+            samples_planned: 100,
+            rows_logged: 40,
+            bad_command: Some(crate::node::BadCommand {
+                from: Role::Controller,
+                sample: 40,
+                t: 0.04,
+                input: "U1".into(),
+                value: f64::NAN,
+                limit: 882.0,
+            }),
+            ..PlantReport::default()
+        };
+        let f = plant_ended_early(&p, pid).expect("a failure");
+        assert_eq!((f.node, f.pid, f.at_sample), (Role::Controller, 102, 40));
+        let msg = f.to_string();
+        assert!(msg.contains("node `controller` (pid 102)"), "{msg}");
+        assert!(
+            msg.contains("U1 = NaN") && msg.contains("sample 40"),
+            "{msg}"
+        );
+        assert!(!msg.contains("diverged"), "{msg}");
+    }
+
+    #[test]
     fn a_plant_that_stopped_early_without_diverging_is_a_failure() {
         let mut p = PlantReport {
             samples_planned: 100,
@@ -180,16 +216,16 @@ mod tests {
             failure: Some("plant: stopped on request after sample 40".into()),
             ..PlantReport::default()
         };
-        let f = plant_ended_early(&p, 7).expect("ended early");
-        assert_eq!((f.node, f.pid, f.at_sample), (Role::Plant, 7, 40));
+        let f = plant_ended_early(&p, pid).expect("ended early");
+        assert_eq!((f.node, f.pid, f.at_sample), (Role::Plant, 100, 40));
         assert!(f.cause.contains("stopped on request"), "{f}");
         p.divergence = Some("diverged".into());
         assert!(
-            plant_ended_early(&p, 7).is_none(),
+            plant_ended_early(&p, pid).is_none(),
             "a divergence is not a failure"
         );
         p.divergence = None;
         p.completed = true;
-        assert!(plant_ended_early(&p, 7).is_none());
+        assert!(plant_ended_early(&p, pid).is_none());
     }
 }

@@ -83,8 +83,15 @@ pub fn format_statuses(s: &[StatusMsg; 3]) -> String {
     let mut line = String::from("status");
     for m in s {
         line.push_str(&format!(
-            " {} {} {} {} {}",
-            m.phase, m.done, m.pid, m.cpu, m.fifo
+            " {} {} {} {} {} {} {} {}",
+            m.phase,
+            m.done,
+            m.pid,
+            m.cpu,
+            m.fifo,
+            m.stalls,
+            m.stall_longest_ns,
+            m.stall_longest_end_ns
         ));
     }
     line
@@ -94,17 +101,21 @@ pub fn format_statuses(s: &[StatusMsg; 3]) -> String {
 pub fn parse_statuses(line: &str) -> Option<[StatusMsg; 3]> {
     let words: Vec<&str> = line.split_whitespace().collect();
     let (&first, nums) = words.split_first()?;
-    if first != "status" || nums.len() != 5 * Role::ALL.len() {
+    const FIELDS: usize = 8;
+    if first != "status" || nums.len() != FIELDS * Role::ALL.len() {
         return None;
     }
     let mut out = [StatusMsg::default(); 3];
-    for (m, n) in out.iter_mut().zip(nums.chunks_exact(5)) {
+    for (m, n) in out.iter_mut().zip(nums.chunks_exact(FIELDS)) {
         *m = StatusMsg {
             phase: n[0].parse().ok()?,
             done: n[1].parse().ok()?,
             pid: n[2].parse().ok()?,
             cpu: n[3].parse().ok()?,
             fifo: n[4].parse().ok()?,
+            stalls: n[5].parse().ok()?,
+            stall_longest_ns: n[6].parse().ok()?,
+            stall_longest_end_ns: n[7].parse().ok()?,
             ..StatusMsg::default()
         };
     }
@@ -123,11 +134,16 @@ mod tests {
             pid: 42 + i as u64,
             cpu: i as i32 - 1,
             fifo: 10 * i as i32,
+            stalls: i as u64,
+            stall_longest_ns: 30_000_000 * i as u64,
+            stall_longest_end_ns: 1 << 40,
             ..StatusMsg::default()
         });
         assert_eq!(parse_statuses(&format_statuses(&s)), Some(s));
         assert_eq!(parse_statuses("status 1 2 3"), None);
         assert_eq!(parse_statuses("ok"), None);
-        assert_eq!(parse_statuses("status 1 2 3 4 x 1 2 3 4 5 1 2 3 4 5"), None);
+        let mut bad = format_statuses(&s);
+        bad.replace_range(7..8, "x");
+        assert_eq!(parse_statuses(&bad), None);
     }
 }

@@ -8,7 +8,7 @@ use super::children::{describe, Children};
 use super::collect;
 use super::hub_link::HubLink;
 use super::options::{RunOptions, POLL, STOP_GRACE};
-use super::report::{NodeFailure, NodeSummary, RunOutcome, RunReport};
+use super::report::{MachineStall, NodeFailure, NodeSummary, RunOutcome, RunReport};
 use crate::domain::{self, Domain};
 use crate::error::{IpcError, Result};
 use crate::load;
@@ -71,6 +71,10 @@ impl Run {
             scenario_toml: String::new(),
             log_path: scratch.join("plant.log"),
             report_path: scratch.join("plant-report.json"),
+            envelope: Some(
+                opts.envelope
+                    .unwrap_or_else(|| crate::spec::Envelope::default_for(&opts.scenario)),
+            ),
         };
         // From here on, dropping `run` cleans up whatever exists.
         let mut run = Self {
@@ -256,9 +260,18 @@ impl Run {
                     samples_done: s.done,
                     cpu: (s.cpu >= 0).then_some(s.cpu),
                     fifo: (s.fifo > 0).then_some(s.fifo),
+                    stalls: s.stalls,
+                    longest_stall_ms: s.stall_longest_ns as f64 * 1e-6,
                 }
             })
             .collect();
+        let machine_stall = crate::node::stall::common_stall(
+            &statuses.map(|s| (s.stall_longest_ns, s.stall_longest_end_ns)),
+        )
+        .map(|ns| MachineStall {
+            seconds: ns as f64 * 1e-9,
+            nodes_longest_ms: statuses.map(|s| s.stall_longest_ns as f64 * 1e-6),
+        });
         // iceoryx2's dead-node cleanup runs in the hub process: corrupted shared memory can
         // crash it there, never here.
         let hub = self.close_hub();
@@ -266,7 +279,8 @@ impl Run {
         let ended_early = self.failure.is_some() || self.interrupted;
         let (rows, plant) = collect::plant_outputs(&self.spec, ended_early)?;
         if let (false, Some(p)) = (ended_early, &plant) {
-            self.failure = blame::plant_ended_early(p, self.children.pid(Role::Plant));
+            let pids = |r| self.children.pid(r);
+            self.failure = blame::plant_ended_early(p, pids);
         }
         self.domain.remove_resources();
         let report = RunReport {
@@ -284,6 +298,7 @@ impl Run {
             nodes,
             hub,
             shared_memory_fault: self.hub_lost.clone(),
+            machine_stall,
             load,
             stale_files_removed: self.stale_files_removed,
             files_left: self.domain.shm_files().len() + self.domain.root_files().len(),

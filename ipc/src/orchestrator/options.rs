@@ -1,6 +1,6 @@
 //! What to run (`RunOptions`) and the orchestrator's fixed timing.
 
-use crate::spec::{Mode, Placement, Timing};
+use crate::spec::{Envelope, Mode, Placement, Timing};
 use amsim_controller::{ControllerKind, Scenario};
 use std::path::PathBuf;
 use std::time::Duration;
@@ -29,4 +29,6 @@ pub struct RunOptions {
     pub exe: PathBuf,
     /// How long the nodes get to become ready.
     pub handshake_timeout: Duration,
+    /// The commands the plant accepts; `None`: [`Envelope::default_for`] the scenario.
+    pub envelope: Option<Envelope>,
 }

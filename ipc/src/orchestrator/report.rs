@@ -47,6 +47,21 @@ pub struct NodeSummary {
     pub cpu: Option<i32>,
     /// SCHED_FIFO priority it obtained.
     pub fifo: Option<i32>,
+    /// Times its process did not run for at least 20 ms although it should have
+    /// (`amsim_ipc::node::stall`).
+    pub stalls: u64,
+    /// Its longest stall, ms.
+    pub longest_stall_ms: f64,
+}
+
+/// A stall of the whole machine: every node's process stopped running for the same wall time
+/// (SIGSTOP of every node, a paused VM, a starved machine). Not a node failure.
+#[derive(Debug, Clone, Serialize)]
+pub struct MachineStall {
+    /// How long every node was stalled at once, s.
+    pub seconds: f64,
+    /// Each node's longest stall (plant, observer, controller), ms.
+    pub nodes_longest_ms: [f64; 3],
 }
 
 /// Everything `run.json` reports.
@@ -81,6 +96,9 @@ pub struct RunReport {
     /// Set if the hub was lost during the run (crashed or hung: the run's shared memory was
     /// damaged); the nodes were then stopped by SIGTERM.
     pub shared_memory_fault: Option<String>,
+    /// The longest stall of the whole machine during the run, if every node went through one
+    /// at once (see [`MachineStall`]).
+    pub machine_stall: Option<MachineStall>,
     /// Machine load during the run.
     pub load: Load,
     /// Stale files of dead earlier runs removed at start.

@@ -65,6 +65,7 @@ pub fn options(mode: Mode, kind: ControllerKind, sc: Scenario, out: &Path) -> Ru
         },
         exe: PathBuf::from(env!("CARGO_BIN_EXE_amsim-ipc-node")),
         handshake_timeout: Duration::from_secs(30),
+        envelope: None,
     }
 }
 

@@ -27,7 +27,8 @@ fn arrays<V>(
 }
 
 macro_rules! getter {
-    ($(#[$doc:meta])* $fn:ident, $name:literal, $ty:ty, $vt:ident, $conv:expr, $fast:expr) => {
+    ($(#[$doc:meta])* $fn:ident, $name:literal, $ty:ty, $vt:ident, $conv:expr, $fast:expr,
+     $check:expr) => {
         $(#[$doc])*
         ///
         /// # Safety
@@ -56,6 +57,8 @@ macro_rules! getter {
                     };
                     let v = get(&mut inst.model, r).map_err(|e| value_error(var.name, r, &e))?;
                     #[allow(clippy::redundant_closure_call)]
+                    ($check)(var.name, r, &v)?;
+                    #[allow(clippy::redundant_closure_call)]
                     slot.write(($conv)(v));
                 }
                 Ok(Fmi2Status::Ok)
@@ -67,15 +70,44 @@ macro_rules! getter {
 }
 
 getter!(
-    /// `fmi2GetReal` (with the direct path of [`Model::REAL_OUTPUT_BLOCK`]).
-    get_real, "fmi2GetReal", f64, Real, |v: f64| v, fast_get_real::<M>);
+    /// `fmi2GetReal` (with the direct path of [`Model::REAL_OUTPUT_BLOCK`]): a value that is
+    /// not finite (an output that overflowed, e.g. `F` with `plant.m = 1e308`) is never handed
+    /// out — the call fails with `fmi2Error` naming the variable.
+    get_real, "fmi2GetReal", f64, Real, |v: f64| v, fast_get_real::<M>, finite_real);
 getter!(
     /// `fmi2GetInteger`.
-    get_integer, "fmi2GetInteger", Fmi2Integer, Integer, |v: i32| v, no_fast_path::<M, Fmi2Integer>);
+    get_integer, "fmi2GetInteger", Fmi2Integer, Integer, |v: i32| v, no_fast_path::<M, Fmi2Integer>,
+    any_value::<i32>);
 getter!(
     /// `fmi2GetBoolean`.
     get_boolean, "fmi2GetBoolean", Fmi2Boolean, Boolean, |v: bool| v as Fmi2Boolean,
-    no_fast_path::<M, Fmi2Boolean>);
+    no_fast_path::<M, Fmi2Boolean>, any_value::<bool>);
+
+/// Every value of this type can be handed out.
+#[inline]
+fn any_value<T>(_: &str, _: u32, _: &T) -> Result<(), Failure> {
+    Ok(())
+}
+
+/// A real value is handed out only if it is finite.
+#[inline]
+fn finite_real(name: &str, r: u32, v: &f64) -> Result<(), Failure> {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(non_finite_output(name, r, *v))
+    }
+}
+
+/// The failure of a get whose value `v` of `name` (value reference `r`) is not finite.
+#[cold]
+#[inline(never)]
+fn non_finite_output(name: &str, r: u32, v: f64) -> Failure {
+    Failure::Error(format!(
+        "`{name}` (value reference {r}) became non-finite ({v}): the parameters or inputs \
+         drive the model out of the range of f64"
+    ))
+}
 
 /// Whether every reference of `vrs` lies in the block `(first, count)`.
 #[inline]
@@ -117,7 +149,12 @@ fn fast_get_real<M: Model>(
     };
     for (slot, &r) in out.iter_mut().zip(vrs) {
         // `r − first < count` was checked by `in_block`.
-        slot.write(values[(r - block.0) as usize]);
+        let v = values[(r - block.0) as usize];
+        if !v.is_finite() {
+            let name = M::variables().get(r as usize).map_or("?", |v| v.name);
+            return Err(non_finite_output(name, r, v));
+        }
+        slot.write(v);
     }
     Ok(true)
 }

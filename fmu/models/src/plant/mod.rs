@@ -356,3 +356,42 @@ impl Model for PlantFmu {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use amsim_fmi2::host::Slave;
+    use amsim_fmi2::types::Fmi2Status;
+    use amsim_fmi2::VariableTable;
+
+    fn vr(name: &str) -> u32 {
+        PlantFmu::variables()
+            .iter()
+            .position(|v| v.name == name)
+            .unwrap_or_else(|| panic!("no variable {name}")) as u32
+    }
+
+    #[test]
+    fn an_output_that_overflows_is_an_error_not_a_value() {
+        // F = m g tan θ: with m = 1e308 and a tilted start, m·g overflows to inf.
+        let mut s = Slave::<PlantFmu>::new("p").unwrap();
+        s.set_real(&[vr("plant.m"), vr("initial.theta")], &[1e308, 0.1])
+            .unwrap();
+        s.initialize(0.0).unwrap();
+        let mut f = [0.0];
+        let e = s.get_real(&[vr("F")], &mut f).unwrap_err();
+        assert_eq!(e.status, Fmi2Status::Error, "{e}");
+        assert!(
+            e.messages
+                .iter()
+                .any(|m| m.contains("`F`") && m.contains("non-finite")),
+            "{e}"
+        );
+        // A finite mass gives a finite F.
+        let mut s = Slave::<PlantFmu>::new("p").unwrap();
+        s.set_real(&[vr("initial.theta")], &[0.1]).unwrap();
+        s.initialize(0.0).unwrap();
+        s.get_real(&[vr("F")], &mut f).unwrap();
+        assert!(f[0].is_finite() && f[0] > 0.0, "{}", f[0]);
+    }
+}
