@@ -341,11 +341,11 @@ fn bad_run_options_are_rejected_with_a_clear_message() {
                 "--mode",
                 "realtime",
                 "--watchdog-ms",
-                "500",
+                "3600001",
                 "-o",
                 out,
             ],
-            "at most 100 ms",
+            "at most 3600000 ms",
         ),
         (
             vec!["run", "--deadline-us", "2000", "-o", out],

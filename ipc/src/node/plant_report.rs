@@ -37,7 +37,7 @@ pub struct BadCommand {
     pub t: f64,
     /// The first input outside the envelope (`U1` … `U4`).
     pub input: String,
-    /// Its value (`null` in JSON if not finite; the message says which).
+    /// Its value (in JSON a number, or `"NaN"` / `"inf"` / `"-inf"` if not finite).
     #[serde(with = "finite_or_text")]
     pub value: f64,
     /// The limit of that input.
@@ -49,12 +49,14 @@ impl BadCommand {
     pub fn describe(&self) -> String {
         let what = if self.value.is_finite() {
             format!(
-                "sent a command outside the envelope: {} = {:e}, limit |{}| ≤ {}                  (amsim run --max-thrust / --max-torque; --bad-command clamp clamps instead)",
+                "sent a command outside the envelope: {} = {}, limit |{}| ≤ {} (amsim run \
+                 --max-thrust / --max-torque; --bad-command clamp clamps instead)",
                 self.input, self.value, self.input, self.limit
             )
         } else {
             format!(
-                "sent a non-finite command that its control law did not compute: {} = {}                  (damaged or forged on the way)",
+                "sent a non-finite command that its control law did not compute: {} = {} \
+                 (damaged or forged on the way)",
                 self.input,
                 if self.value.is_nan() {
                     "NaN".to_string()
