@@ -126,7 +126,7 @@ impl Envelope {
     pub fn violation(&self, u: &[f64; 4]) -> Option<(usize, f64)> {
         u.iter()
             .enumerate()
-            .find(|&(i, v)| !(v.abs() <= self.limit(i)))
+            .find(|&(i, v)| !v.is_finite() || v.abs() > self.limit(i))
             .map(|(i, &v)| (i, v))
     }
 
