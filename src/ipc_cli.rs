@@ -83,10 +83,10 @@ pub struct RunCmd {
     /// `plant=0,observer=1,controller=1`. Default: `same` (the fastest here, see docs/ipc.md).
     #[arg(long, default_value = "same")]
     pub pin: String,
-    /// Command envelope: largest |U1| the plant accepts, N (default: 100 × the scenario's m g).
+    /// Command envelope: largest |U1| the plant accepts, N (default: 1000 × the scenario's m g).
     #[arg(long, value_name = "N")]
     pub max_thrust: Option<f64>,
-    /// Command envelope: largest |U2|, |U3|, |U4| the plant accepts, N (default: 10 000 × m g).
+    /// Command envelope: largest |U2|, |U3|, |U4| the plant accepts, N (default: 100 000 × m g).
     #[arg(long, value_name = "N")]
     pub max_torque: Option<f64>,
     /// What the plant does with a command outside the envelope (or non-finite).

@@ -92,23 +92,31 @@ pub struct Envelope {
 
 /// The default limit of |U1| in multiples of the scenario's hover thrust m·g. The paper and
 /// wall runs of all five laws reach at most 7.5 m g (docs/ipc-protocol.md, "Command
-/// envelope"): 13 times below.
-pub const THRUST_HOVER_MULTIPLE: f64 = 100.0;
+/// envelope").
+pub const THRUST_HOVER_MULTIPLE: f64 = 1_000.0;
 
 /// The default limit of |U2|, |U3|, |U4| in multiples of m·g. The paper runs reach up to
 /// 902 m g (GFTSM's U2; the torque inputs are the torques divided by the arm l, MODEL.md
-/// §1 and eq. 25 in §5): 11 times below. A command no plausible law sends (10¹² N)
+/// §1 and eq. 25 in §5): 110 times below. A command no plausible law sends (10¹² N)
 /// is still refused.
-pub const TORQUE_HOVER_MULTIPLE: f64 = 10_000.0;
+pub const TORQUE_HOVER_MULTIPLE: f64 = 100_000.0;
 
 impl Envelope {
     /// The default envelope of `scenario` ([`THRUST_HOVER_MULTIPLE`] and
-    /// [`TORQUE_HOVER_MULTIPLE`] × the nominal m g, policy stop).
+    /// [`TORQUE_HOVER_MULTIPLE`] × the nominal m g, policy stop). With the rotor model on
+    /// (`actuators.enabled`) the rotors bound what reaches the plant (each within
+    /// `[thrust_min, thrust_max]`), and a law winding up against them commands far more
+    /// (U1 ≈ 10¹⁶ m g within 3 s): the default then checks finiteness only (limits `f64::MAX`).
     pub fn default_for(scenario: &Scenario) -> Self {
         let hover = scenario.plant.m * scenario.plant.g;
+        let (max_thrust, max_torque) = if scenario.actuators.enabled {
+            (f64::MAX, f64::MAX)
+        } else {
+            (THRUST_HOVER_MULTIPLE * hover, TORQUE_HOVER_MULTIPLE * hover)
+        };
         Self {
-            max_thrust: THRUST_HOVER_MULTIPLE * hover,
-            max_torque: TORQUE_HOVER_MULTIPLE * hover,
+            max_thrust,
+            max_torque,
             policy: CommandPolicy::Stop,
         }
     }
@@ -232,8 +240,14 @@ mod tests {
         assert_eq!(e.clamp([1e12, -30.0, 5.0, 0.0]), [100.0, -10.0, 5.0, 0.0]);
         let d = Envelope::default_for(&Scenario::paper());
         let hover = 1.8 * 9.8;
-        assert!((d.max_thrust - 100.0 * hover).abs() < 1e-9, "{d:?}");
-        assert!((d.max_torque - 10_000.0 * hover).abs() < 1e-6, "{d:?}");
+        assert!((d.max_thrust - 1_000.0 * hover).abs() < 1e-6, "{d:?}");
+        assert!((d.max_torque - 100_000.0 * hover).abs() < 1e-4, "{d:?}");
         assert_eq!(d.policy, CommandPolicy::Stop);
+        let mut rotors = Scenario::paper();
+        rotors.actuators.enabled = true;
+        let r = Envelope::default_for(&rotors);
+        assert_eq!((r.max_thrust, r.max_torque), (f64::MAX, f64::MAX));
+        assert_eq!(r.violation(&[1e300, 0.0, 0.0, 0.0]), None);
+        assert!(r.violation(&[f64::INFINITY, 0.0, 0.0, 0.0]).is_some());
     }
 }
