@@ -141,7 +141,8 @@ class CommandMsg(ctypes.Structure):
         ("ref_pos", c_double * 3),
         ("ref_psi_force_rate", c_double * 3),
         ("force_mode", c_uint8),
-        ("_pad", c_uint8 * 7),
+        ("law_diverged", c_uint8),
+        ("_pad", c_uint8 * 6),
         ("desired_angles", c_double * 2),
         ("s", c_double * 6),
         ("chain_ns", c_uint64 * 3),
@@ -174,6 +175,9 @@ class StatusMsg(ctypes.Structure):
         ("pid", c_uint64),
         ("cpu", c_int32),
         ("fifo", c_int32),
+        ("stalls", c_uint64),
+        ("stall_longest_ns", c_uint64),
+        ("stall_longest_end_ns", c_uint64),
     ]
 
     @staticmethod

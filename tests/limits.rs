@@ -2,13 +2,11 @@
 //! (docs/scenarios.md, Limits) with exit 1 and a message naming the key and the limit, instead
 //! of hanging, reading without end or aborting on a failed allocation.
 
-use std::path::PathBuf;
-
 mod common;
 
-use common::amsim;
+use common::{amsim, Scratch};
 
-fn temp_dir(name: &str) -> PathBuf {
+fn temp_dir(name: &str) -> Scratch {
     common::temp_dir("limits", name)
 }
 
@@ -39,7 +37,7 @@ fn an_endless_or_oversized_scenario_file_is_refused_before_parsing() {
     assert_eq!(code, Some(1), "{err}");
     assert!(err.contains("big.toml") && err.contains("1048576"), "{err}");
     assert!(!dir.join("out").exists(), "nothing written");
-    std::fs::remove_dir_all(dir).unwrap();
+    drop(dir);
 }
 
 /// Before: `simulation.duration=1e5` and `simulation.h=1e-9` died with "memory allocation of
@@ -76,7 +74,7 @@ fn runs_beyond_the_sample_and_period_limits_exit_1_naming_the_key() {
             "{sets:?}: {err}"
         );
     }
-    std::fs::remove_dir_all(dir).unwrap();
+    drop(dir);
 }
 
 /// Before: `--trials` had no upper bound (and `sweep merge` reserved `trials × controllers`
@@ -94,5 +92,5 @@ fn sweeps_beyond_the_trial_and_thread_limits_are_refused() {
     assert_eq!(code, Some(1), "{err}");
     assert!(err.contains("--threads") && err.contains("1024"), "{err}");
     assert!(!dir.join("out").exists(), "nothing written");
-    std::fs::remove_dir_all(dir).unwrap();
+    drop(dir);
 }

@@ -8,10 +8,10 @@ mod common;
 
 use amsim_controller::{simulate, ControllerKind, Scenario};
 use common::amsim;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 
-fn temp_dir(name: &str) -> PathBuf {
+fn temp_dir(name: &str) -> common::Scratch {
     common::temp_dir("outputs", name)
 }
 
@@ -54,7 +54,7 @@ fn every_column_of_a_50_s_run_parses_back_to_the_loops_bits() {
         files.iter().all(|f| !f.starts_with('.')),
         "left behind: {files:?}"
     );
-    std::fs::remove_dir_all(dir).unwrap();
+    drop(dir);
 }
 
 #[test]
@@ -89,7 +89,7 @@ fn csv_every_writes_every_nth_row_and_no_csv_none() {
     assert_eq!(a, b);
     let out = amsim(&dir, &args("c", &["--csv-every", "0"]));
     assert!(!out.status.success());
-    std::fs::remove_dir_all(dir).unwrap();
+    drop(dir);
 }
 
 #[test]
@@ -125,7 +125,7 @@ fn a_run_whose_csv_would_not_fit_is_refused_before_it_starts() {
     );
     // Refused up front, not after simulating (generous: a loaded debug build).
     assert!(started.elapsed().as_secs() < 60);
-    std::fs::remove_dir_all(dir).unwrap();
+    drop(dir);
 }
 
 #[test]
@@ -153,7 +153,7 @@ fn a_full_disk_leaves_no_partial_file_and_says_what_was_not_written() {
         &std::fs::read_to_string(dir.join("o/metrics.json")).unwrap(),
     )
     .unwrap();
-    std::fs::remove_dir_all(dir).unwrap();
+    drop(dir);
 }
 
 #[test]
@@ -184,5 +184,5 @@ fn an_out_held_by_a_live_run_is_refused_with_its_pid() {
     );
     assert!(out.status.success(), "{}", stderr(&out));
     assert!(!dir.join("o/.amsim.lock").exists());
-    std::fs::remove_dir_all(dir).unwrap();
+    drop(dir);
 }

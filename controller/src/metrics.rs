@@ -12,7 +12,8 @@ pub struct MetricsConfig {
     /// Effective arm length L beyond the body, m (ρ = ‖error‖ / L).
     #[serde(deserialize_with = "validate::positive")]
     pub arm_length: f64,
-    /// Settle bands, m.
+    /// Settle bands, m (each finite and > 0).
+    #[serde(deserialize_with = "validate::positive_list")]
     pub settle_bands: Vec<f64>,
     /// Relative force tolerance (0.05 = ±5 %).
     #[serde(deserialize_with = "validate::positive")]
@@ -68,62 +69,63 @@ pub struct SettleTimes {
     pub xyz: Option<f64>,
 }
 
-/// A value per stage window.
+/// A value per stage window; `None` (`null` in `metrics.json`, "—" in tables) for a window
+/// that the run never reached (a short run, or one that diverged before it).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
 pub struct PerStage {
     /// Approach window (approach_start … tracking_start).
-    pub approach: f64,
+    pub approach: Option<f64>,
     /// Tracking stage.
-    pub tracking: f64,
+    pub tracking: Option<f64>,
     /// Stable stage.
-    pub stable: f64,
+    pub stable: Option<f64>,
     /// Late stable window.
-    pub stable_late: f64,
+    pub stable_late: Option<f64>,
 }
 
-/// Force-regulation metrics.
+/// Force-regulation metrics (window maxima `None` for a window never reached).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ForceMetrics {
     /// First t ≥ tracking_start after which |F − F_d| ≤ tol·|F_d| to the end.
     pub settle_time: Option<f64>,
     /// max |F − F_d| in the tracking stage, N.
-    pub max_error_tracking: f64,
+    pub max_error_tracking: Option<f64>,
     /// max |F − F_d| in the stable stage, N.
-    pub max_error_stable: f64,
+    pub max_error_stable: Option<f64>,
     /// max |F − F_d| in the late stable window, N.
-    pub max_error_stable_late: f64,
+    pub max_error_stable_late: Option<f64>,
 }
 
-/// Figure 10's indices on y.
+/// Figure 10's indices on y (each `None` unless the run reached every window it averages).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Figure10 {
     /// Convergence: settle time of y in the first band, s.
     pub convergence: Option<f64>,
     /// Anti-interference: mean over approach/tracking/stable of max |e_y|, m.
-    pub anti_interference: f64,
+    pub anti_interference: Option<f64>,
     /// The same with the late stable window.
-    pub anti_interference_late: f64,
+    pub anti_interference_late: Option<f64>,
     /// Stability: mean over the stages of half the peak-to-peak of y, m.
-    pub stability: f64,
+    pub stability: Option<f64>,
     /// The same with the late stable window.
-    pub stability_late: f64,
+    pub stability_late: Option<f64>,
 }
 
-/// Observer accuracy.
+/// Observer accuracy (each `None` for a window never reached).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ObserverMetrics {
     /// max |D̂/m − D/m| per position channel in the stable stage, m/s².
-    pub max_error_d_stable: [f64; 3],
+    pub max_error_d_stable: Option<[f64; 3]>,
     /// The same in the late stable window.
-    pub max_error_d_stable_late: [f64; 3],
+    pub max_error_d_stable_late: Option<[f64; 3]>,
     /// max |L̂ − L| per attitude channel in the stable stage, rad/s².
-    pub max_error_l_stable: [f64; 3],
+    pub max_error_l_stable: Option<[f64; 3]>,
     /// The same in the late stable window.
-    pub max_error_l_stable_late: [f64; 3],
+    pub max_error_l_stable_late: Option<[f64; 3]>,
     /// Best-fit delay of D̂/m behind D/m (late stable window), s.
-    pub delay_d: [f64; 3],
+    pub delay_d: Option<[f64; 3]>,
     /// Best-fit delay of L̂ behind L (late stable window), s.
-    pub delay_l: [f64; 3],
+    pub delay_l: Option<[f64; 3]>,
 }
 
 /// Every metric of one run.
@@ -201,11 +203,8 @@ mod tests {
             h,
         );
         let m = compute(&rows, &MetricsConfig::default(), [0.0; 3], h);
-        assert!(
-            (m.observer.delay_d[2] - lag).abs() < 1.5e-3,
-            "{}",
-            m.observer.delay_d[2]
-        );
+        let delay = m.observer.delay_d.expect("window reached")[2];
+        assert!((delay - lag).abs() < 1.5e-3, "{delay}");
     }
 
     #[test]
@@ -227,5 +226,48 @@ mod tests {
         );
         let m = compute(&rows, &MetricsConfig::default(), [0.0; 3], h);
         assert!((m.force.settle_time.unwrap() - 12.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn windows_the_run_never_reached_are_none_not_zero() {
+        // 5 s of rows: the approach window (3-10 s) is reached, tracking (10-20 s) and the
+        // stable stages (from 20 s) are not.
+        let h = 0.01;
+        let rows = rows_from(
+            |t| Sample {
+                t,
+                y: 1.3,
+                z: 1.0,
+                ..Default::default()
+            },
+            500,
+            h,
+        );
+        let m = compute(&rows, &MetricsConfig::default(), [0.0, 1.0, 1.0], h);
+        let rho = m.rho_max.approach.expect("approach reached");
+        assert!((rho - 0.3 / 0.2).abs() < 1e-12, "{rho}");
+        assert_eq!(m.rho_max.tracking, None);
+        assert_eq!(m.rho_max.stable, None);
+        assert_eq!(m.rho_max.stable_late, None);
+        assert_eq!(m.force.max_error_tracking, None);
+        assert_eq!(m.force.max_error_stable_late, None);
+        assert_eq!(m.figure10_y.anti_interference, None);
+        assert_eq!(m.figure10_y.stability_late, None);
+        assert_eq!(m.observer.max_error_d_stable_late, None);
+        assert_eq!(m.observer.delay_l, None);
+        let json = serde_json::to_value(&m).unwrap();
+        assert!(json["rho_max"]["stable"].is_null(), "{json}");
+        assert!(json["observer"]["delay_d"].is_null(), "{json}");
+    }
+
+    #[test]
+    fn settle_bands_must_be_finite_and_positive() {
+        for bad in ["[nan]", "[0.0]", "[-0.02]", "[0.02, inf]"] {
+            let text = format!("settle_bands = {bad}");
+            let e = toml::from_str::<MetricsConfig>(&text).unwrap_err();
+            assert!(e.to_string().contains("settle_bands"), "{bad}: {e}");
+        }
+        let ok: MetricsConfig = toml::from_str("settle_bands = [0.01, 0.1]").unwrap();
+        assert_eq!(ok.settle_bands, vec![0.01, 0.1]);
     }
 }

@@ -37,17 +37,28 @@ impl Window {
 struct MaxIn {
     w: Window,
     v: f64,
+    /// Whether a row lay in the window (a window the run never reached has no value).
+    reached: bool,
 }
 
 impl MaxIn {
     fn new(w: Window) -> Self {
-        Self { w, v: 0.0 }
+        Self {
+            w,
+            v: 0.0,
+            reached: false,
+        }
     }
     #[inline]
     fn push(&mut self, t: f64, v: f64) {
         if self.w.contains(t) {
             self.v = self.v.max(v);
+            self.reached = true;
         }
+    }
+    /// The maximum, `None` if no row lay in the window.
+    fn get(&self) -> Option<f64> {
+        self.reached.then_some(self.v)
     }
 }
 
@@ -57,6 +68,7 @@ struct RangeIn {
     w: Window,
     lo: f64,
     hi: f64,
+    reached: bool,
 }
 
 impl RangeIn {
@@ -65,6 +77,7 @@ impl RangeIn {
             w,
             lo: f64::INFINITY,
             hi: f64::NEG_INFINITY,
+            reached: false,
         }
     }
     #[inline]
@@ -72,13 +85,17 @@ impl RangeIn {
         if self.w.contains(t) {
             self.lo = self.lo.min(v);
             self.hi = self.hi.max(v);
+            self.reached = true;
         }
     }
-    fn half_peak_to_peak(&self) -> f64 {
-        if self.lo.is_finite() && self.hi.is_finite() {
-            0.5 * (self.hi - self.lo)
+    /// Half the peak-to-peak, `None` if no row lay in the window (0 if a value was NaN).
+    fn half_peak_to_peak(&self) -> Option<f64> {
+        if !self.reached {
+            None
+        } else if self.lo.is_finite() && self.hi.is_finite() {
+            Some(0.5 * (self.hi - self.lo))
         } else {
-            0.0
+            Some(0.0)
         }
     }
 }
@@ -452,34 +469,45 @@ impl MetricsStream {
             })
             .collect();
         let rho_max = PerStage {
-            approach: self.rho_3d_approach.v / l,
-            tracking: self.rho_yz.tracking.v / l,
-            stable: self.rho_yz.stable.v / l,
-            stable_late: self.rho_yz.stable_late.v / l,
+            approach: self.rho_3d_approach.get().map(|v| v / l),
+            tracking: self.rho_yz.tracking.get().map(|v| v / l),
+            stable: self.rho_yz.stable.get().map(|v| v / l),
+            stable_late: self.rho_yz.stable_late.get().map(|v| v / l),
         };
         let force = ForceMetrics {
             settle_time: self.force_settle.result(),
-            max_error_tracking: self.force_err.tracking.v,
-            max_error_stable: self.force_err.stable.v,
-            max_error_stable_late: self.force_err.stable_late.v,
+            max_error_tracking: self.force_err.tracking.get(),
+            max_error_stable: self.force_err.stable.get(),
+            max_error_stable_late: self.force_err.stable_late.get(),
         };
-        let (aa, at) = (self.ey.approach.v, self.ey.tracking.v);
+        // The mean of three window values; `None` unless all three windows were reached.
+        let mean3 = |a: Option<f64>, b: Option<f64>, c: Option<f64>| Some((a? + b? + c?) / 3.0);
+        let (aa, at) = (self.ey.approach.get(), self.ey.tracking.get());
         let [ya, yt, ys, ysl] = self.y_range.map(|r| r.half_peak_to_peak());
         let figure10_y = Figure10 {
             convergence: settle.first().and_then(|s| s.y),
-            anti_interference: (aa + at + self.ey.stable.v) / 3.0,
-            anti_interference_late: (aa + at + self.ey.stable_late.v) / 3.0,
-            stability: (ya + yt + ys) / 3.0,
-            stability_late: (ya + yt + ysl) / 3.0,
+            anti_interference: mean3(aa, at, self.ey.stable.get()),
+            anti_interference_late: mean3(aa, at, self.ey.stable_late.get()),
+            stability: mean3(ya, yt, ys),
+            stability_late: mean3(ya, yt, ysl),
         };
         let h = self.h;
+        // Per-channel values over one window (all channels share it): `None` if never reached.
+        let channels = |s: &[Stages; 3], pick: fn(&Stages) -> MaxIn| {
+            pick(&s[0]).reached.then(|| s.map(|c| pick(&c).v))
+        };
+        let fitted = |f: &[DelayFit; 3]| {
+            f[0].max_shift
+                .is_some()
+                .then(|| std::array::from_fn(|i| f[i].delay(h)))
+        };
         let observer = ObserverMetrics {
-            max_error_d_stable: self.d_err.map(|s| s.stable.v),
-            max_error_d_stable_late: self.d_err.map(|s| s.stable_late.v),
-            max_error_l_stable: self.l_err.map(|s| s.stable.v),
-            max_error_l_stable_late: self.l_err.map(|s| s.stable_late.v),
-            delay_d: std::array::from_fn(|i| self.delay_d[i].delay(h)),
-            delay_l: std::array::from_fn(|i| self.delay_l[i].delay(h)),
+            max_error_d_stable: channels(&self.d_err, |s| s.stable),
+            max_error_d_stable_late: channels(&self.d_err, |s| s.stable_late),
+            max_error_l_stable: channels(&self.l_err, |s| s.stable),
+            max_error_l_stable_late: channels(&self.l_err, |s| s.stable_late),
+            delay_d: fitted(&self.delay_d),
+            delay_l: fitted(&self.delay_l),
         };
         Metrics {
             settle,

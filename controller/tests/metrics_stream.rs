@@ -21,14 +21,23 @@ fn in_window(t: f64, w: (f64, f64)) -> bool {
     t >= w.0 && t < w.1
 }
 
-fn max_over<F: Fn(&Sample) -> f64>(rows: &[Sample], w: (f64, f64), f: F) -> f64 {
-    rows.iter()
-        .filter(|r| in_window(r.t, w))
-        .map(f)
-        .fold(0.0, f64::max)
+/// Whether any row lies in `w` (a window the run reached).
+fn reached(rows: &[Sample], w: (f64, f64)) -> bool {
+    rows.iter().any(|r| in_window(r.t, w))
 }
 
-fn half_peak_to_peak<F: Fn(&Sample) -> f64>(rows: &[Sample], w: (f64, f64), f: F) -> f64 {
+/// The maximum of `f` over the rows in `w`; `None` if no row is in `w`.
+fn max_over<F: Fn(&Sample) -> f64>(rows: &[Sample], w: (f64, f64), f: F) -> Option<f64> {
+    reached(rows, w).then(|| {
+        rows.iter()
+            .filter(|r| in_window(r.t, w))
+            .map(f)
+            .fold(0.0, f64::max)
+    })
+}
+
+/// Half the peak-to-peak of `f` over the rows in `w`; `None` if no row is in `w`.
+fn half_peak_to_peak<F: Fn(&Sample) -> f64>(rows: &[Sample], w: (f64, f64), f: F) -> Option<f64> {
     let (lo, hi) = rows
         .iter()
         .filter(|r| in_window(r.t, w))
@@ -36,11 +45,27 @@ fn half_peak_to_peak<F: Fn(&Sample) -> f64>(rows: &[Sample], w: (f64, f64), f: F
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
             (lo.min(v), hi.max(v))
         });
-    if lo.is_finite() && hi.is_finite() {
-        0.5 * (hi - lo)
+    if !reached(rows, w) {
+        None
+    } else if lo.is_finite() && hi.is_finite() {
+        Some(0.5 * (hi - lo))
     } else {
-        0.0
+        Some(0.0)
     }
+}
+
+/// The mean of three window values; `None` unless all three windows were reached.
+fn mean3(a: Option<f64>, b: Option<f64>, c: Option<f64>) -> Option<f64> {
+    Some((a? + b? + c?) / 3.0)
+}
+
+/// A per-channel value over a window, `None` if the window was never reached.
+fn per_channel(
+    rows: &[Sample],
+    w: (f64, f64),
+    f: impl Fn(usize) -> f64 + Copy,
+) -> Option<[f64; 3]> {
+    reached(rows, w).then(|| [0, 1, 2].map(f))
 }
 
 /// Whether `err` is outside `band` (NaN counts as outside).
@@ -124,10 +149,10 @@ fn brute_force(rows: &[Sample], cfg: &MetricsConfig, ref_pos: [f64; 3], h: f64) 
         .collect::<Vec<_>>();
     let l = cfg.arm_length;
     let rho_max = PerStage {
-        approach: max_over(rows, win.approach, e3) / l,
-        tracking: max_over(rows, win.tracking, eyz) / l,
-        stable: max_over(rows, win.stable, eyz) / l,
-        stable_late: max_over(rows, win.stable_late, eyz) / l,
+        approach: max_over(rows, win.approach, e3).map(|v| v / l),
+        tracking: max_over(rows, win.tracking, eyz).map(|v| v / l),
+        stable: max_over(rows, win.stable, eyz).map(|v| v / l),
+        stable_late: max_over(rows, win.stable_late, eyz).map(|v| v / l),
     };
 
     let ferr = |r: &Sample| (r.F - r.F_d).abs();
@@ -147,16 +172,18 @@ fn brute_force(rows: &[Sample], cfg: &MetricsConfig, ref_pos: [f64; 3], h: f64) 
     let at = max_over(rows, win.tracking, ey);
     let figure10_y = Figure10 {
         convergence: settle.first().and_then(|s| s.y),
-        anti_interference: (aa + at + max_over(rows, win.stable, ey)) / 3.0,
-        anti_interference_late: (aa + at + max_over(rows, win.stable_late, ey)) / 3.0,
-        stability: (half_peak_to_peak(rows, win.approach, y)
-            + half_peak_to_peak(rows, win.tracking, y)
-            + half_peak_to_peak(rows, win.stable, y))
-            / 3.0,
-        stability_late: (half_peak_to_peak(rows, win.approach, y)
-            + half_peak_to_peak(rows, win.tracking, y)
-            + half_peak_to_peak(rows, win.stable_late, y))
-            / 3.0,
+        anti_interference: mean3(aa, at, max_over(rows, win.stable, ey)),
+        anti_interference_late: mean3(aa, at, max_over(rows, win.stable_late, ey)),
+        stability: mean3(
+            half_peak_to_peak(rows, win.approach, y),
+            half_peak_to_peak(rows, win.tracking, y),
+            half_peak_to_peak(rows, win.stable, y),
+        ),
+        stability_late: mean3(
+            half_peak_to_peak(rows, win.approach, y),
+            half_peak_to_peak(rows, win.tracking, y),
+            half_peak_to_peak(rows, win.stable_late, y),
+        ),
     };
 
     type Pick = fn(&Sample) -> f64;
@@ -171,10 +198,16 @@ fn brute_force(rows: &[Sample], cfg: &MetricsConfig, ref_pos: [f64; 3], h: f64) 
         (|r| r.Lhat_psi, |r| r.L_psi),
     ];
     let max_err = |pairs: &[(Pick, Pick); 3], w| {
-        pairs.map(|(e, t)| max_over(rows, w, |r| (e(r) - t(r)).abs()))
+        per_channel(rows, w, |i| {
+            let (e, t) = pairs[i];
+            max_over(rows, w, |r| (e(r) - t(r)).abs()).unwrap_or(0.0)
+        })
     };
     let delay = |pairs: &[(Pick, Pick); 3]| {
-        pairs.map(|(e, t)| best_delay(rows, win.stable_late, h, cfg.max_delay, e, t))
+        per_channel(rows, win.stable_late, |i| {
+            let (e, t) = pairs[i];
+            best_delay(rows, win.stable_late, h, cfg.max_delay, e, t)
+        })
     };
     let observer = ObserverMetrics {
         max_error_d_stable: max_err(&d_pairs, win.stable),
@@ -204,7 +237,10 @@ fn assert_same(sc: &Scenario, kind: ControllerKind) {
     let got = metrics::compute(&log.rows, &sc.metrics, ref_pos, sc.simulation.h);
     assert_eq!(format!("{got:?}"), format!("{want:?}"), "{}", kind.label());
     // The delays are real fits, not the empty-window default.
-    assert!(got.observer.delay_d.iter().any(|&d| d > 0.0), "{got:?}");
+    assert!(
+        got.observer.delay_d.unwrap().iter().any(|&d| d > 0.0),
+        "{got:?}"
+    );
 }
 
 #[test]
@@ -261,8 +297,8 @@ fn both_find_a_known_lag() {
     let got = metrics::compute(&rows, &cfg, [0.0; 3], h);
     let want = brute_force(&rows, &cfg, [0.0; 3], h);
     assert_eq!(
-        got.observer.delay_d[2].to_bits(),
-        want.observer.delay_d[2].to_bits()
+        got.observer.delay_d.unwrap()[2].to_bits(),
+        want.observer.delay_d.unwrap()[2].to_bits()
     );
-    assert!((got.observer.delay_d[2] - 0.137).abs() < 1.5e-3);
+    assert!((got.observer.delay_d.unwrap()[2] - 0.137).abs() < 1.5e-3);
 }

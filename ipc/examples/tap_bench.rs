@@ -97,6 +97,7 @@ fn main() {
             },
             exe: node_exe(),
             handshake_timeout: Duration::from_secs(30),
+            envelope: None,
             service: ServiceOptions {
                 domain: Some(name.clone()),
                 wait_for_taps: usize::from(tapped),

@@ -96,7 +96,8 @@ typedef struct amsim_command_msg {
     double ref_pos[3];            /* x_d, y_d, z_d (logged) */
     double ref_psi_force_rate[3]; /* psi_d, F_d, dF_d/dt (logged) */
     uint8_t force_mode;           /* 1 if the x channel is in force mode */
-    uint8_t _pad[7];
+    uint8_t law_diverged;         /* 1 if the sender's own law computed a non-finite command */
+    uint8_t _pad[6];
     double desired_angles[2]; /* phi_d, theta_d (logged) */
     double s[6];              /* sliding variables (logged; 0 if none) */
     uint64_t chain_ns[3];     /* measurement sent, observer woke, estimate sent */
@@ -119,6 +120,9 @@ typedef struct amsim_status_msg {
     uint64_t pid;
     int32_t cpu;  /* -1 if not pinned */
     int32_t fifo; /* 0 if none */
+    uint64_t stalls;               /* the node's own stalls so far (docs/ipc-protocol.md) */
+    uint64_t stall_longest_ns;     /* its longest stall */
+    uint64_t stall_longest_end_ns; /* when that ended, CLOCK_MONOTONIC ns */
 } amsim_status_msg;
 
 /* Plant -> taps (amsim/telemetry): one whole CSV row. "amsim::TelemetryMsg". */

@@ -80,6 +80,7 @@ fn rust_layouts() -> Vec<Layout> {
                 ref_pos,
                 ref_psi_force_rate,
                 force_mode,
+                law_diverged,
                 _pad,
                 desired_angles,
                 s,
@@ -98,7 +99,17 @@ fn rust_layouts() -> Vec<Layout> {
             StatusMsg,
             "amsim_status_msg",
             "StatusMsg",
-            [layout, phase, done, pid, cpu, fifo]
+            [
+                layout,
+                phase,
+                done,
+                pid,
+                cpu,
+                fifo,
+                stalls,
+                stall_longest_ns,
+                stall_longest_end_ns
+            ]
         ),
         layout!(
             TelemetryMsg,

@@ -15,6 +15,7 @@ pub mod event_loop;
 pub mod observer;
 pub mod plant;
 pub mod plant_report;
+pub mod stall;
 
 pub use context::Context;
 pub use entry::{
@@ -22,4 +23,4 @@ pub use entry::{
     EXIT_WATCHDOG,
 };
 pub use event_loop::{serve, Event, Flow, Node};
-pub use plant_report::{Latencies, PlantReport};
+pub use plant_report::{BadCommand, Latencies, PlantReport};

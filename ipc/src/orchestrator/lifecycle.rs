@@ -9,7 +9,7 @@ use super::collect;
 use super::domain_file::{DomainFile, DOMAIN_FILE};
 use super::hub_link::HubLink;
 use super::options::{RunOptions, POLL, STOP_GRACE};
-use super::report::{NodeFailure, NodeSummary, RunOutcome, RunReport};
+use super::report::{MachineStall, NodeFailure, NodeSummary, RunOutcome, RunReport};
 use crate::domain::{self, alive, Domain, DomainClaim};
 use crate::error::{IpcError, Result};
 use crate::load;
@@ -84,6 +84,10 @@ impl Run {
             scenario_toml: String::new(),
             log_path: scratch.join("plant.log"),
             report_path: scratch.join("plant-report.json"),
+            envelope: Some(
+                opts.envelope
+                    .unwrap_or_else(|| crate::spec::Envelope::default_for(&opts.scenario)),
+            ),
         };
         // From here on, dropping `run` cleans up whatever exists.
         let mut run = Self {
@@ -422,9 +426,18 @@ impl Run {
                     samples_done: s.done,
                     cpu: (s.cpu >= 0).then_some(s.cpu),
                     fifo: (s.fifo > 0).then_some(s.fifo),
+                    stalls: s.stalls,
+                    longest_stall_ms: s.stall_longest_ns as f64 * 1e-6,
                 }
             })
             .collect();
+        let machine_stall = crate::node::stall::common_stall(
+            &statuses.map(|s| (s.stall_longest_ns, s.stall_longest_end_ns)),
+        )
+        .map(|ns| MachineStall {
+            seconds: ns as f64 * 1e-9,
+            nodes_longest_ms: statuses.map(|s| s.stall_longest_ns as f64 * 1e-6),
+        });
         // iceoryx2's dead-node cleanup runs in the hub process: corrupted shared memory can
         // crash it there, never here.
         let hub = self.close_hub();
@@ -436,7 +449,8 @@ impl Run {
             collect::plant_outputs(&self.spec, ended_early)?
         };
         if let (false, Some(p)) = (ended_early, &plant) {
-            self.failure = blame::plant_ended_early(p, self.children.pid(Role::Plant));
+            let pids = |r| self.children.pid(r);
+            self.failure = blame::plant_ended_early(p, pids);
         }
         if let (Some(f), Some(why)) = (
             self.failure.as_mut(),
@@ -465,6 +479,7 @@ impl Run {
             nodes,
             hub,
             shared_memory_fault: self.hub_lost.clone(),
+            machine_stall,
             load,
             stale_files_removed: self.stale_files_removed,
             files_left: self.domain.shm_files().len() + self.domain.root_files().len(),

@@ -1,7 +1,7 @@
 //! What to run (`RunOptions`) and the orchestrator's fixed timing.
 
 use crate::role::Role;
-use crate::spec::{Mode, Placement, Timing};
+use crate::spec::{Envelope, Mode, Placement, Timing};
 use amsim_controller::{ControllerKind, Scenario};
 use std::path::PathBuf;
 use std::time::Duration;
@@ -32,6 +32,8 @@ pub struct RunOptions {
     pub handshake_timeout: Duration,
     /// The run as an open service: named domain, external role, taps.
     pub service: ServiceOptions,
+    /// The commands the plant accepts; `None`: [`Envelope::default_for`] the scenario.
+    pub envelope: Option<Envelope>,
 }
 
 /// How outside processes join a run (docs/ipc-protocol.md).
