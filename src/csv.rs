@@ -304,7 +304,7 @@ mod tests {
         assert_eq!(spell(f64::NAN), "NaN");
         assert_eq!(spell(f64::NEG_INFINITY), "-inf");
         // Where std's Display writes no exponent, the spelling is std's.
-        for v in [0.1, 1.0 / 3.0, -2.718281828459045, 1e15, 9.81, 0.00012345] {
+        for v in [0.1, 1.0 / 3.0, -2.345678901234567, 1e15, 9.81, 0.00012345] {
             assert_eq!(spell(v), format!("{v}"));
         }
     }
