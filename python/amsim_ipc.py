@@ -484,10 +484,10 @@ def now_ns():
 
 
 def format_number(x):
-    """A float as amsim's CSV writes it: Rust's `{}` — the shortest digits that read back to
-    the same double (an exact tie between two such digit strings goes to the larger magnitude,
-    where Python's repr picks the even one), in positional notation (no exponent), `-0` for
-    negative zero, `NaN`, `inf`, `-inf`."""
+    """A float as amsim's CSV writes it (src/csv.rs, zmij): the shortest digits that read back
+    to the same double (Python's repr digits, ties included), positional for magnitudes in [1e-5, 1e16)
+    (`0.00001`, `123.5`, `5`), exponent form outside (`1.5e-7`, `2.5e+16`), `-0` for negative
+    zero, `NaN`, `inf`, `-inf`."""
     if x != x:
         return "NaN"
     if x in (float("inf"), float("-inf")):
@@ -498,13 +498,15 @@ def format_number(x):
     mag = -x if neg else x
     with decimal.localcontext() as ctx:
         ctx.prec = 2000  # exact for every double
-        d = decimal.Decimal(repr(mag))
-        exact = decimal.Decimal(mag)
-        if d < exact:
-            up = d + decimal.Decimal((0, (1,), d.as_tuple().exponent))
-            if up - exact == exact - d and float(up) == mag:
-                d = up
-        text = format(d.normalize(), "f")
+        d = decimal.Decimal(repr(mag)).normalize()
+        if decimal.Decimal("1e-5") <= d < decimal.Decimal("1e16"):
+            text = format(d, "f")
+        else:
+            _, digits, exp = d.as_tuple()
+            digits = "".join(map(str, digits))
+            sci = len(digits) - 1 + exp
+            mantissa = digits[0] + ("." + digits[1:] if len(digits) > 1 else "")
+            text = f"{mantissa}e{'+' if sci >= 0 else '-'}{abs(sci)}"
     return ("-" if neg else "") + text
 
 

@@ -10,7 +10,9 @@
 //! Spelling (docs/performance.md#csv): `zmij`'s shortest digits, with a trailing `.0` dropped so
 //! integers read `5`, `0`, `-0` as before. Numbers of magnitude below 1e-5 or from 1e16 on are
 //! written in exponent form (`1.5e-7`, `2.5e+16`) where `std`'s `Display` wrote every zero
-//! (`0.00000015`); anything between is spelled as before. Non-finite values are `NaN`, `inf`,
+//! (`0.00000015`); anything between is spelled as before, except an exact tie between two
+//! shortest digit strings, where zmij (like Python's `repr`) writes `-1245589922904105.2` and
+//! `std` wrote `…105.3`. Non-finite values are `NaN`, `inf`,
 //! `-inf`. Every spelling parses back to the same bits with Rust's `str::parse`, NumPy and
 //! pandas.
 

@@ -367,7 +367,7 @@ fn the_python_module_matches_the_rust_payloads() {
 }
 
 #[test]
-fn the_python_csv_format_is_rusts_and_its_columns_are_amsims() {
+fn the_python_csv_format_is_amsims_and_so_are_its_columns() {
     let values = [
         0.0,
         -0.0,
@@ -386,7 +386,7 @@ fn the_python_csv_format_is_rusts_and_its_columns_are_amsims() {
         f64::MAX,
         f64::MIN_POSITIVE,
         123456.789,
-        -(1245589922904105.0 + 0.25), // a tie: Rust "…105.3", Python's repr "…105.2"
+        -(1245589922904105.0 + 0.25), // a tie: std's Display "…105.3", zmij and repr "…105.2"
         0.125,
         2.5,
         1e-310,
@@ -410,8 +410,12 @@ fn the_python_csv_format_is_rusts_and_its_columns_are_amsims() {
     let text = String::from_utf8_lossy(&o.stdout).into_owned();
     let mut lines = text.lines();
     assert_eq!(lines.next(), Some(COLUMNS.join(",").as_str()));
+    // amsim's CSV spelling (src/csv.rs): zmij's shortest round trip, a trailing `.0` dropped.
+    let mut buf = zmij::Buffer::new();
     for (v, got) in values.iter().zip(lines) {
-        assert_eq!(got, format!("{v}"), "{v:e}");
+        let s = buf.format(*v);
+        let want = s.strip_suffix(".0").unwrap_or(s);
+        assert_eq!(got, want, "{v:e}");
     }
 }
 
