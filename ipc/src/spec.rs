@@ -91,15 +91,16 @@ pub struct Envelope {
 }
 
 /// The default limit of |U1| in multiples of the scenario's hover thrust m·g. The paper and
-/// wall runs of all five laws reach at most 7.5 m g (docs/ipc-protocol.md, "Command
-/// envelope").
-pub const THRUST_HOVER_MULTIPLE: f64 = 1_000.0;
+/// wall runs of all five laws reach at most 7.5 m g in lockstep, but a realtime run on a loaded
+/// machine (commands held over missed deadlines) reached 1 420 m g within 0.1 s: the default
+/// refuses only what no law sends (docs/ipc-protocol.md, "Command envelope").
+pub const THRUST_HOVER_MULTIPLE: f64 = 1_000_000.0;
 
 /// The default limit of |U2|, |U3|, |U4| in multiples of m·g. The paper runs reach up to
 /// 902 m g (GFTSM's U2; the torque inputs are the torques divided by the arm l, MODEL.md
-/// §1 and eq. 25 in §5): 110 times below. A command no plausible law sends (10¹² N)
-/// is still refused.
-pub const TORQUE_HOVER_MULTIPLE: f64 = 100_000.0;
+/// §1 and eq. 25 in §5), and more in a realtime run that misses deadlines. A command no
+/// plausible law sends (10¹² N) is still refused.
+pub const TORQUE_HOVER_MULTIPLE: f64 = 100_000_000.0;
 
 impl Envelope {
     /// The default envelope of `scenario` ([`THRUST_HOVER_MULTIPLE`] and
@@ -240,8 +241,8 @@ mod tests {
         assert_eq!(e.clamp([1e12, -30.0, 5.0, 0.0]), [100.0, -10.0, 5.0, 0.0]);
         let d = Envelope::default_for(&Scenario::paper());
         let hover = 1.8 * 9.8;
-        assert!((d.max_thrust - 1_000.0 * hover).abs() < 1e-6, "{d:?}");
-        assert!((d.max_torque - 100_000.0 * hover).abs() < 1e-4, "{d:?}");
+        assert!((d.max_thrust - 1e6 * hover).abs() < 1e-3, "{d:?}");
+        assert!((d.max_torque - 1e8 * hover).abs() < 1e-1, "{d:?}");
         assert_eq!(d.policy, CommandPolicy::Stop);
         let mut rotors = Scenario::paper();
         rotors.actuators.enabled = true;
