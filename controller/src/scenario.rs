@@ -241,7 +241,7 @@ impl Scenario {
             return Err(inconsistent(
                 "simulation.h",
                 format!(
-                    "{} s is outside the limits {} s ..= {} s (docs/scenarios.md, Limits)",
+                    "{:?} s is outside the limits {} s ..= {} s (docs/scenarios.md, Limits)",
                     sim.h,
                     limits::MIN_H,
                     limits::MAX_H
@@ -298,10 +298,11 @@ impl Scenario {
             return Err(inconsistent(
                 "simulation.duration",
                 format!(
-                    "{} s / h = {} s is {n:.0} sample intervals, above the limit of {} \
+                    "{:?} s / h = {:?} s is {} sample intervals, above the limit of {} \
                      (MAX_INTERVALS, docs/scenarios.md, Limits)",
                     sim.duration,
                     sim.h,
+                    count(n),
                     limits::MAX_INTERVALS
                 ),
             ));
@@ -311,9 +312,11 @@ impl Scenario {
             return Err(inconsistent(
                 "simulation.substeps",
                 format!(
-                    "{n:.0} sample intervals x {} substeps is {rk4_steps:.0} RK4 steps, above \
-                     the limit of {} (docs/scenarios.md, Limits)",
+                    "{} sample intervals x {} substeps is {} RK4 steps, above the limit of {} \
+                     (docs/scenarios.md, Limits)",
+                    count(n),
                     sim.substeps,
+                    count(rk4_steps),
                     limits::MAX_RK4_STEPS
                 ),
             ));
@@ -378,6 +381,16 @@ fn apply_override(table: &mut toml::Table, arg: &str) -> Result<(), ScenarioErro
     }
     cur.insert(last.to_string(), value);
     Ok(())
+}
+
+/// A work count for a message: every digit while short, exponent form when huge (a value of
+/// 10³⁰⁰ must not fill the 200 characters an error may echo and hide the limit).
+fn count(n: f64) -> String {
+    if n < 1e15 {
+        format!("{n:.0}")
+    } else {
+        format!("{n:e}")
+    }
 }
 
 #[cfg(test)]
