@@ -13,6 +13,8 @@
 //! is left in /dev/shm or under `$TMPDIR/amsim-iceoryx2`. Lockstep for equality; realtime
 //! only with generous bounds and no timing asserts.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
@@ -329,21 +331,6 @@ fn a_realtime_tap_writes_only_amsims_rows() {
     std::fs::remove_dir_all(out).unwrap();
 }
 
-/// Wait until the run under `out` has logged a few hundred rows.
-fn wait_until_running(out: &Path, child: &mut Child) {
-    let start = Instant::now();
-    while start.elapsed() < Duration::from_secs(120) {
-        assert!(child.try_wait().unwrap().is_none(), "the run ended early");
-        for e in std::fs::read_dir(out).unwrap().flatten() {
-            if std::fs::metadata(e.path().join("plant.log")).is_ok_and(|m| m.len() > 300 * 360) {
-                return;
-            }
-        }
-        std::thread::sleep(Duration::from_millis(5));
-    }
-    panic!("the run never got going");
-}
-
 #[test]
 fn killing_the_external_controller_is_reported_naming_it_and_keeps_the_rows() {
     let name = domain("kill");
@@ -358,7 +345,7 @@ fn killing_the_external_controller_is_reported_naming_it_and_keeps_the_rows() {
         .stderr(Stdio::null())
         .spawn()
         .unwrap();
-    wait_until_running(&out, &mut run);
+    common::ipc::wait_for_rows(&out, &mut run, 300);
     py.kill().unwrap(); // SIGKILL
     let pid = py.id();
     py.wait().unwrap();

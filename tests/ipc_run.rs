@@ -3,10 +3,12 @@
 //! a SIGKILLed node makes the run fail naming it; bad options are rejected. Every test checks
 //! that no shared-memory file of the run remains.
 
+mod common;
+
 use amsim_controller::{simulate, ControllerKind, Scenario};
+use common::ipc::{kill, node_pid, wait_for_rows};
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Output, Stdio};
-use std::time::{Duration, Instant};
+use std::process::{Command, Output, Stdio};
 
 fn amsim() -> Command {
     Command::new(env!("CARGO_BIN_EXE_amsim"))
@@ -42,52 +44,6 @@ fn assert_no_leftovers(json: &serde_json::Value) {
         .join(prefix.trim_end_matches('_'));
     assert!(!root.exists(), "{} remains", root.display());
     assert_eq!(json["files_left"], 0);
-}
-
-/// Wait until the run under `out` has logged a few hundred rows.
-fn wait_until_running(out: &Path, child: &mut Child) {
-    let start = Instant::now();
-    while start.elapsed() < Duration::from_secs(60) {
-        assert!(
-            child.try_wait().unwrap().is_none(),
-            "the run ended too early"
-        );
-        for e in std::fs::read_dir(out).unwrap().flatten() {
-            if std::fs::metadata(e.path().join("plant.log")).is_ok_and(|m| m.len() > 300 * 360) {
-                return;
-            }
-        }
-        std::thread::sleep(Duration::from_millis(5));
-    }
-    panic!("the run never got going");
-}
-
-fn node_pid(role: &str, out: &Path) -> u32 {
-    let marker = out.to_string_lossy().into_owned();
-    for e in std::fs::read_dir("/proc").unwrap().flatten() {
-        let Ok(pid) = e.file_name().to_string_lossy().parse::<u32>() else {
-            continue;
-        };
-        let Ok(cmd) = std::fs::read(format!("/proc/{pid}/cmdline")) else {
-            continue;
-        };
-        let args: Vec<String> = cmd
-            .split(|b| *b == 0)
-            .map(|a| String::from_utf8_lossy(a).into_owned())
-            .collect();
-        if args.len() >= 5 && args[1] == "node" && args[2] == role && args[4].contains(&marker) {
-            return pid;
-        }
-    }
-    panic!("no {role} node for {marker}");
-}
-
-fn kill(signal: &str, pid: u32) {
-    let st = Command::new("kill")
-        .args([signal, &pid.to_string()])
-        .status()
-        .unwrap();
-    assert!(st.success());
 }
 
 #[test]
@@ -158,7 +114,7 @@ fn sigint_to_the_orchestrator_stops_every_node_and_keeps_a_valid_partial_csv() {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    wait_until_running(&out, &mut child);
+    wait_for_rows(&out, &mut child, 300);
     kill("-INT", child.id());
     let o = child.wait_with_output().unwrap();
     assert_eq!(
@@ -197,7 +153,7 @@ fn a_sigkilled_node_fails_the_run_with_its_name_and_a_valid_partial_csv() {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    wait_until_running(&out, &mut child);
+    wait_for_rows(&out, &mut child, 300);
     kill("-KILL", node_pid("observer", &out));
     let o = child.wait_with_output().unwrap();
     let stderr = String::from_utf8_lossy(&o.stderr);
@@ -224,7 +180,7 @@ fn kill_orchestrator_mid_run(out: &Path) -> PathBuf {
         .stderr(Stdio::null())
         .spawn()
         .unwrap();
-    wait_until_running(out, &mut child);
+    wait_for_rows(out, &mut child, 300);
     kill("-KILL", child.id());
     let st = child.wait().unwrap();
     assert_eq!(

@@ -3,6 +3,7 @@
 //! scenario, so the scenario's own validation (ranges, odd exponents, enum names) checks it and
 //! its error names the parameter.
 
+use amsim_controller::limits::MAX_INTERVALS;
 use amsim_controller::scenario::ScenarioError;
 use amsim_controller::Scenario;
 use amsim_fmi2::snapshot::Value;
@@ -127,12 +128,15 @@ pub fn check_max_samples<M: HasParams>(m: &M, count: u64, step: f64) -> Result<(
     Ok(())
 }
 
-/// Fails, naming it, if [`MAX_SAMPLES`] is not at least 1 (checked when the model is built).
+/// Fails, naming it, if [`MAX_SAMPLES`] is not in 1 ..= [`MAX_INTERVALS`] (checked when the
+/// model is built): one call costs at most what the longest run may cost.
 pub fn validate_max_samples<M: HasParams>(m: &M) -> Result<(), ModelError> {
     match int_param(m, MAX_SAMPLES) {
-        Some(v) if v < 1 => Err(ModelError::Parameter {
+        Some(v) if v < 1 || v as u64 > MAX_INTERVALS => Err(ModelError::Parameter {
             name: MAX_SAMPLES.to_string(),
-            reason: format!("must be at least 1, got {v}"),
+            reason: format!(
+                "must be in 1 ..= {MAX_INTERVALS} (MAX_INTERVALS, docs/scenarios.md), got {v}"
+            ),
         }),
         _ => Ok(()),
     }

@@ -265,10 +265,7 @@ fn steps_periods_and_substeps_beyond_the_limits_are_refused() {
     init(&mut p);
     let msgs = logged(|| assert!(CoSimulation::do_step(&p, 0.0, 1e9, true).is_err()));
     assert!(
-        has(
-            &msgs,
-            &["fmi2DoStep", "above the limit of 100000000 periods"]
-        ) || has(&msgs, &["fmi2DoStep", "fmu.max_samples_per_step = 1000000"]),
+        has(&msgs, &["fmi2DoStep", "fmu.max_samples_per_step = 1000000"]),
         "{msgs:?}"
     );
     // After the error only fmi2Reset (or a saved state) revives the instance (docs/fmu.md).

@@ -227,6 +227,15 @@ fn a_step_over_the_sample_bound_is_refused_and_changes_nothing() {
     small.initialize(0.0).unwrap();
     small.do_step(0.0, 0.01).expect("ten samples");
     assert!(small.do_step(0.01, 0.011).is_err());
+    // ... bounded by the run limit whatever it is set to.
+    let mut huge = Slave::<PlantFmu>::new("huge").unwrap();
+    huge.set_integer(&vrs::<PlantFmu>(&["fmu.max_samples_per_step"]), &[i32::MAX])
+        .unwrap();
+    let e = huge.initialize(0.0).unwrap_err();
+    assert!(
+        e.to_string().contains("fmu.max_samples_per_step") && e.to_string().contains("100000000"),
+        "{e}"
+    );
     for m in amsim_fmu_models::MODELS {
         assert!(
             (m.model_description)().contains(r#"canHandleVariableCommunicationStepSize="true""#),

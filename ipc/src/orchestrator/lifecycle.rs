@@ -120,7 +120,7 @@ impl Run {
         run.hub = Some(HubLink::start(
             &opts.exe,
             &spec_path,
-            opts.handshake_timeout.max(super::hub_link::ANSWER_TIMEOUT),
+            opts.handshake_timeout,
         )?);
         let file = DomainFile::new(
             &run.spec,

@@ -26,17 +26,13 @@ pub mod variables;
 use crate::params;
 use crate::timing::{index_of, is_sample, near, periods_of, position_of};
 use amsim_controller::closed_loop::{PlantStack, Truth};
-use amsim_controller::limits::{MAX_INTERVALS, MAX_SCENARIO_BYTES};
+use amsim_controller::limits::MAX_SCENARIO_BYTES;
 use amsim_controller::signals::Command;
 use amsim_fmi2::store::{HasParams, ParamStore};
 use amsim_fmi2::{Model, ModelError, ModelInfo, Variable, VariableTable};
 use amsim_plant::dynamics::thrust_x;
 use amsim_plant::{Disturbance, DisturbanceTerm, State};
 use serde::{Deserialize, Serialize};
-
-/// Most sample periods one `fmi2DoStep` integrates: the sample limit of a whole run
-/// ([`MAX_INTERVALS`]), so a step costs at most what the longest in-process run costs.
-pub const MAX_STEP_PERIODS: u64 = MAX_INTERVALS;
 
 /// The plant's GUID. Change it (and the fingerprint test) whenever the variables or the
 /// FMU-state layout change.
@@ -251,19 +247,7 @@ impl PlantFmu {
     }
 
     /// Check that a step of `periods` sample periods is within `fmu.max_samples_per_step`.
-    /// The step's periods within `fmu.max_samples_per_step` and, whatever that parameter
-    /// says, within [`MAX_STEP_PERIODS`].
     fn max_samples(&self, periods: u64, step: f64) -> Result<(), ModelError> {
-        if periods > MAX_STEP_PERIODS {
-            let h = self.run.as_ref().map_or(f64::NAN, |r| r.stack.h());
-            return Err(ModelError::StepSize {
-                got: step,
-                rule: format!(
-                    "is {periods} periods of simulation.h = {h} s, above the limit of \
-                     {MAX_STEP_PERIODS} periods per fmi2DoStep (MAX_INTERVALS, docs/fmu.md)"
-                ),
-            });
-        }
         crate::params::check_max_samples(self, periods, step)
     }
 
