@@ -8,6 +8,9 @@
 //! - [`OutLock`]: `.amsim.lock` in an output directory, created exclusively and holding the
 //!   owner's pid. A second process that wants the directory while the owner lives is refused
 //!   with that pid; a lock whose owner is gone (killed) is taken over.
+//!   Taking a directory over also removes the temporaries its dead owners left
+//!   ([`sweep_stale_temporaries`]): after a SIGKILL nothing half-written stays behind.
+//! - [`write_via`]: the same guarantee for writers that insist on a path (the PNG encoder).
 //! - [`free_bytes`]: the space left for an unprivileged writer on the directory's file system.
 
 use std::fs::File;
@@ -92,6 +95,58 @@ pub fn write(dest: &Path, bytes: &[u8]) -> io::Result<()> {
     f.commit()
 }
 
+/// Let `draw` write `dest`'s temporary (by path), then rename it over `dest`; on any failure
+/// the temporary is removed and `dest` is untouched.
+pub fn write_via<E: From<io::Error>>(
+    dest: &Path,
+    draw: impl FnOnce(&Path) -> Result<(), E>,
+) -> Result<(), E> {
+    let tmp = temp_name(dest);
+    let done = draw(&tmp).and_then(|()| Ok(std::fs::rename(&tmp, dest)?));
+    if done.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    done
+}
+
+/// The pid in a temporary's name `.STEM.tmp-PID.EXT` (or `.STEM.tmp-PID`), if it is one.
+fn temp_owner(name: &str) -> Option<u32> {
+    let rest = name.strip_prefix('.')?;
+    let at = rest.rfind(".tmp-")?;
+    let digits: String = rest[at + 5..]
+        .chars()
+        .take_while(char::is_ascii_digit)
+        .collect();
+    let after = &rest[at + 5 + digits.len()..];
+    if digits.is_empty() || !(after.is_empty() || after.starts_with('.')) {
+        return None;
+    }
+    digits.parse().ok()
+}
+
+/// Remove the temporaries ([`temp_name`]) in `dir` whose writer no longer exists (a process
+/// killed while writing); returns the names removed. Temporaries of live processes stay.
+pub fn sweep_stale_temporaries(dir: &Path) -> Vec<String> {
+    let me = std::process::id();
+    let mut removed = Vec::new();
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return removed;
+    };
+    for e in entries.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        match temp_owner(&name) {
+            Some(pid) if pid != me && !alive(pid) => {
+                if std::fs::remove_file(e.path()).is_ok() {
+                    removed.push(name);
+                }
+            }
+            _ => {}
+        }
+    }
+    removed.sort();
+    removed
+}
+
 /// Name of the lock file in an output directory.
 pub const LOCK_FILE: &str = ".amsim.lock";
 
@@ -153,6 +208,15 @@ impl OutLock {
             {
                 Ok(mut f) => {
                     f.write_all(format!("{me}\n").as_bytes()).map_err(io_err)?;
+                    let removed = sweep_stale_temporaries(dir);
+                    if !removed.is_empty() {
+                        tracing::warn!(
+                            "{}: removed {} temporary file(s) left by a killed amsim process: {}",
+                            dir.display(),
+                            removed.len(),
+                            removed.join(", ")
+                        );
+                    }
                     return Ok(Self { path });
                 }
                 Err(e) if e.kind() == io::ErrorKind::AlreadyExists => {
@@ -233,6 +297,59 @@ mod tests {
             .collect();
         v.sort();
         v
+    }
+
+    #[test]
+    fn taking_over_a_directory_removes_the_temporaries_of_dead_writers_only() {
+        let dir = temp_dir("stale");
+        // Linux pids stay below 2^22 (pid_max), so 4194305 and 4194999 are never alive; pid 1
+        // always is; our own temporaries may be in flight.
+        let me = std::process::id();
+        for n in [
+            ".amsim_cngftsm.tmp-4194305.csv".to_string(),
+            ".metrics.tmp-4194999.json".to_string(),
+            ".positions.tmp-1.png".to_string(),
+            format!(".force.tmp-{me}.png"),
+            "cngftsm.csv".to_string(),
+            ".hidden".to_string(),
+            ".x.tmp-12ab.csv".to_string(),
+        ] {
+            std::fs::write(dir.join(n), b"x").unwrap();
+        }
+        std::fs::write(dir.join(LOCK_FILE), "4194305\n").unwrap();
+        let lock = OutLock::acquire(&dir).unwrap();
+        let mut kept = names(&dir);
+        kept.retain(|n| n != LOCK_FILE);
+        assert_eq!(
+            kept,
+            [
+                format!(".force.tmp-{me}.png"),
+                ".hidden".to_string(),
+                ".positions.tmp-1.png".to_string(),
+                ".x.tmp-12ab.csv".to_string(),
+                "cngftsm.csv".to_string(),
+            ]
+        );
+        drop(lock);
+        std::fs::remove_dir_all(dir).unwrap();
+    }
+
+    #[test]
+    fn write_via_renames_on_success_and_removes_the_temporary_on_failure() {
+        let dir = temp_dir("via");
+        let dest = dir.join("p.png");
+        std::fs::write(&dest, b"old").unwrap();
+        let failed: io::Result<()> = write_via(&dest, |tmp| {
+            std::fs::write(tmp, b"half")?;
+            Err(io::Error::other("disk full"))
+        });
+        assert!(failed.is_err());
+        assert_eq!(names(&dir), ["p.png"]);
+        assert_eq!(std::fs::read(&dest).unwrap(), b"old");
+        write_via::<io::Error>(&dest, |tmp| std::fs::write(tmp, b"new")).unwrap();
+        assert_eq!(std::fs::read(&dest).unwrap(), b"new");
+        assert_eq!(names(&dir), ["p.png"]);
+        std::fs::remove_dir_all(dir).unwrap();
     }
 
     #[test]

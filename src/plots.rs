@@ -993,10 +993,7 @@ fn render(dir: &Path, fig: &Figure) -> Result<PathBuf, PlotError> {
     }
     // Drawn under a temporary name and renamed when complete: a failure (a full disk) leaves
     // no partial PNG under the final name.
-    let tmp = crate::atomic::temp_name(&path);
-    let drawn = draw_figure(&tmp, fig).and_then(|()| Ok(std::fs::rename(&tmp, &path)?));
-    if let Err(e) = drawn {
-        let _ = std::fs::remove_file(&tmp);
+    if let Err(e) = crate::atomic::write_via(&path, |tmp| draw_figure(tmp, fig)) {
         return Err(PlotError::Draw {
             path,
             message: e.to_string(),

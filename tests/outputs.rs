@@ -2,7 +2,8 @@
 //! parses back to the loop's bits in every column; `--csv-every` and `--no-csv`; a run whose
 //! CSV would not fit is refused before it starts; a disk that fills up (a file-size limit,
 //! `ulimit -f`) leaves no partial file and names what was not written; a second process is
-//! refused an `--out` that a live one holds, with its pid.
+//! refused an `--out` that a live one holds, with its pid (simulate, run, sweep; sweep merge in tests/sweep.rs);
+//! the temporaries of a writer killed with SIGKILL are removed by the next run in that `--out`.
 
 mod common;
 
@@ -169,6 +170,7 @@ fn an_out_held_by_a_live_run_is_refused_with_its_pid() {
     for args in [
         &["simulate", "--set", "simulation.duration=1", "--out", "o"][..],
         &["run", "--set", "simulation.duration=1", "--out", "o"][..],
+        &["sweep", "-n", "1", "--out", "o"][..],
     ] {
         let out = amsim(&dir, args);
         assert_eq!(out.status.code(), Some(1), "{args:?}: {}", stderr(&out));
@@ -188,5 +190,70 @@ fn an_out_held_by_a_live_run_is_refused_with_its_pid() {
     );
     assert!(out.status.success(), "{}", stderr(&out));
     assert!(!dir.join("o/.amsim.lock").exists());
+    drop(dir);
+}
+
+#[test]
+fn the_temporaries_of_a_killed_writer_are_removed_by_the_next_run() {
+    let dir = temp_dir("killed");
+    let o = dir.join("o");
+    // A long run: its CSV temporary appears at once and grows for minutes.
+    let mut writer = Command::new(env!("CARGO_BIN_EXE_amsim"))
+        .current_dir(&dir)
+        .args([
+            "simulate",
+            "--set",
+            "simulation.duration=3000",
+            "--out",
+            "o",
+        ])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let tag = format!(".tmp-{}", writer.id());
+    let temporaries = |o: &Path| -> Vec<String> {
+        std::fs::read_dir(o)
+            .map(|d| {
+                d.flatten()
+                    .map(|e| e.file_name().to_string_lossy().into_owned())
+                    .filter(|n| n.contains(&tag))
+                    .collect()
+            })
+            .unwrap_or_default()
+    };
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(120);
+    while temporaries(&o).is_empty() {
+        assert!(
+            std::time::Instant::now() < deadline,
+            "no temporary appeared in {}",
+            o.display()
+        );
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    writer.kill().unwrap();
+    writer.wait().unwrap();
+    let left = temporaries(&o);
+    assert!(
+        !left.is_empty() && o.join(".amsim.lock").exists(),
+        "{:?}",
+        names(&o)
+    );
+    let out = amsim(
+        &dir,
+        &["simulate", "--set", "simulation.duration=1", "--out", "o"],
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(temporaries(&o).is_empty(), "{:?}", names(&o));
+    let e = stderr(&out);
+    assert!(
+        e.contains("left by a killed amsim process") && left.iter().all(|n| e.contains(n.as_str())),
+        "{e}"
+    );
+    assert!(
+        names(&o).iter().all(|n| !n.starts_with('.')),
+        "{:?}",
+        names(&o)
+    );
     drop(dir);
 }

@@ -510,6 +510,23 @@ fn merge_refuses_shards_that_are_not_one_complete_sweep() {
     let e = merge(&["0", "1", "2"], "1");
     assert!(e.contains("--out 1 is the shard directory 1"), "{e}");
     assert!(!work.join("m").exists(), "a refused merge writes nothing");
+    // An --out that a live process holds is refused with its pid, after every check passed.
+    std::fs::create_dir_all(work.join("held")).unwrap();
+    let mut holder = std::process::Command::new("sleep")
+        .arg("60")
+        .spawn()
+        .unwrap();
+    std::fs::write(work.join("held/.amsim.lock"), format!("{}\n", holder.id())).unwrap();
+    let e = merge(&["0", "1", "2"], "held");
+    assert!(e.contains(&format!("pid {}", holder.id())), "{e}");
+    holder.kill().unwrap();
+    holder.wait().unwrap();
+    let mut held: Vec<_> = std::fs::read_dir(work.join("held"))
+        .unwrap()
+        .flatten()
+        .collect();
+    held.retain(|e| e.file_name() != ".amsim.lock");
+    assert!(held.is_empty(), "a refused merge wrote into a held --out");
     // A shard run by another build is merged, with a warning naming it.
     copy_dir(&work.join("2"), &work.join("other-build"));
     let man = std::fs::read_to_string(work.join("other-build/shard.json")).unwrap();

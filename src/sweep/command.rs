@@ -185,6 +185,8 @@ pub fn run(cmd: &SweepCmd) -> Result<ExitCode> {
     }
     std::fs::create_dir_all(&cmd.out)
         .with_context(|| format!("cannot create output directory {}", cmd.out.display()))?;
+    // One writer per output directory, held until every file is written.
+    let _lock = crate::atomic::OutLock::acquire(&cmd.out)?;
     let trials = shard.map_or(0..cfg.trials, |s| s.trials(cfg.trials));
     let jobs = (trials.len() * kinds.len()) as u64;
     let bar = indicatif::ProgressBar::new(jobs);

@@ -185,7 +185,7 @@ impl ShardManifest {
     /// Write to `dir/shard.json`.
     pub fn write(&self, dir: &Path) -> std::io::Result<()> {
         let text = serde_json::to_string_pretty(self).map_err(std::io::Error::other)?;
-        std::fs::write(dir.join(FILE), text + "\n")
+        crate::atomic::write(&dir.join(FILE), (text + "\n").as_bytes())
     }
 
     /// Read `dir/shard.json`; the error names the file.

@@ -79,9 +79,12 @@ pub struct Merged {
     pub trials: usize,
     /// Controllers of the sweep.
     pub controllers: usize,
+    /// `out`, held for this process until the merge's last file (throughput.json) is written.
+    pub lock: crate::atomic::OutLock,
 }
 
-/// Check the shard directories `dirs` and write the merged outputs into `out`.
+/// Check the shard directories `dirs` and write the merged outputs into `out` (created and
+/// locked only once every check has passed: a refused merge writes nothing).
 pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<Merged> {
     if dirs.is_empty() {
         bail!("no shard directories given");
@@ -128,6 +131,9 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<Merged> {
         scenario.get_or_insert(l.scenario);
     }
     let scenario = scenario.unwrap_or_default();
+    std::fs::create_dir_all(out)
+        .with_context(|| format!("cannot create output directory {}", out.display()))?;
+    let lock = crate::atomic::OutLock::acquire(out)?;
     let table = outputs::write_complete(out, &cfg, &kinds, &scenario, &results, &csv)?;
     Ok(Merged {
         table,
@@ -135,6 +141,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<Merged> {
         runs: results.len(),
         trials: cfg.trials,
         controllers: kinds.len(),
+        lock,
     })
 }
 

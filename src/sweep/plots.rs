@@ -29,8 +29,15 @@ pub fn write_all(
     if !ensure_font() {
         return Err(PlotError::Font { path: success });
     }
-    success_bars(&success, summaries).map_err(draw_err(&success))?;
-    error_scatter(&scatter, results, summaries).map_err(draw_err(&scatter))?;
+    // Each drawn under a temporary name and renamed when complete (crate::atomic).
+    crate::atomic::write_via(&success, |tmp| {
+        success_bars(tmp, summaries).map_err(std::io::Error::other)
+    })
+    .map_err(|e| draw_err(&success)(e.to_string()))?;
+    crate::atomic::write_via(&scatter, |tmp| {
+        error_scatter(tmp, results, summaries).map_err(std::io::Error::other)
+    })
+    .map_err(|e| draw_err(&scatter)(e.to_string()))?;
     Ok(vec![success, scatter])
 }
 

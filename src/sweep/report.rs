@@ -256,11 +256,9 @@ pub fn table(summaries: &[Summary], cfg: &SweepConfig) -> String {
     s
 }
 
-/// Write `text` to `dir/name`.
+/// Write `text` to `dir/name` atomically (complete or not at all: [`crate::atomic`]).
 pub fn write(dir: &Path, name: &str, text: &str) -> std::io::Result<()> {
-    let mut f = std::io::BufWriter::new(std::fs::File::create(dir.join(name))?);
-    f.write_all(text.as_bytes())?;
-    f.flush()
+    crate::atomic::write(&dir.join(name), text.as_bytes())
 }
 
 #[cfg(test)]

@@ -129,7 +129,7 @@ impl MergedThroughput {
 
 fn write_json(dir: &Path, v: &impl Serialize) -> std::io::Result<()> {
     let text = serde_json::to_string_pretty(v).map_err(std::io::Error::other)?;
-    std::fs::write(dir.join(FILE), text + "\n")
+    crate::atomic::write(&dir.join(FILE), (text + "\n").as_bytes())
 }
 
 /// The load averages of /proc/loadavg (empty if unreadable).

@@ -109,10 +109,11 @@ fn non_finite_output(name: &str, r: u32, v: f64) -> Failure {
     ))
 }
 
-/// Whether every reference of `vrs` lies in the block `(first, count)`.
+/// Whether `vrs` is not empty and every reference of it lies in the block `(first, count)`
+/// (a call with no references takes the table path, which has nothing to do).
 #[inline]
 fn in_block(vrs: &[Fmi2ValueReference], (first, count): (u32, u32)) -> bool {
-    count > 0 && vrs.iter().all(|&r| r.wrapping_sub(first) < count)
+    count > 0 && !vrs.is_empty() && vrs.iter().all(|&r| r.wrapping_sub(first) < count)
 }
 
 /// The types without a direct path.
@@ -142,7 +143,7 @@ fn fast_get_real<M: Model>(
         Ok(v) if v.len() == block.1 as usize => v,
         Ok(_) => return Ok(false),
         Err(e) => {
-            let r = vrs[0];
+            let r = vrs.first().copied().unwrap_or(block.0);
             let name = M::variables().get(r as usize).map_or("?", |v| v.name);
             return Err(value_error(name, r, &e));
         }
