@@ -233,6 +233,52 @@ impl Domain {
         n
     }
 
+    /// Create the domain's root and iceoryx2's service and node directories in it owner-only
+    /// (0700), before any iceoryx2 object of the domain exists. iceoryx2 0.10 creates a missing
+    /// directory with mode 0750 and then `chmod`s it explicitly (so a umask cannot narrow it),
+    /// but leaves an existing one as it is (measured: docs/ipc-protocol.md, "Permissions").
+    pub fn create_private_root(&self) -> Result<()> {
+        let config = self.config()?;
+        for dir in [
+            self.root.clone(),
+            PathBuf::from(config.global.service_dir().to_string()),
+            PathBuf::from(config.global.node_dir().to_string()),
+        ] {
+            create_private_dir(&dir)?;
+        }
+        Ok(())
+    }
+
+    /// Take the group and other permission bits off every file of this domain (in
+    /// `/dev/shm` and under its root, directories included) that this process's user owns.
+    /// iceoryx2 0.10 gives its global management segment mode 0666 and a node's own directory
+    /// 0750 with an explicit `fchmod`/`chmod`; every amsim process of a run calls this right
+    /// after creating its iceoryx2 node (the hub also after creating the services). Returns
+    /// how many modes were changed; files that vanish meanwhile are skipped.
+    pub fn restrict_permissions(&self) -> usize {
+        use std::os::unix::fs::{MetadataExt, PermissionsExt};
+        // SAFETY: geteuid has no preconditions.
+        let me = unsafe { libc::geteuid() };
+        let mut paths = self.shm_files();
+        paths.push(self.root.clone());
+        walk_all(&self.root, &mut paths);
+        let mut changed = 0;
+        for p in paths {
+            let Ok(m) = std::fs::symlink_metadata(&p) else {
+                continue;
+            };
+            let mode = m.permissions().mode() & 0o7777;
+            if m.file_type().is_symlink() || m.uid() != me || mode & 0o077 == 0 {
+                continue;
+            }
+            let narrowed = std::fs::Permissions::from_mode(mode & 0o700);
+            if std::fs::set_permissions(&p, narrowed).is_ok() {
+                changed += 1;
+            }
+        }
+        changed
+    }
+
     /// The pid of the process that owns this domain (from the prefix).
     pub fn owner_pid(&self) -> Option<u32> {
         owner_of(&self.prefix)
@@ -328,6 +374,18 @@ fn files_with_prefix(dir: &Path, prefix: &str) -> Vec<PathBuf> {
         .filter(|e| e.file_name().to_string_lossy().starts_with(prefix))
         .map(|e| e.path())
         .collect()
+}
+
+/// Every entry under `dir`, directories included (not `dir` itself).
+fn walk_all(dir: &Path, out: &mut Vec<PathBuf>) {
+    for e in std::fs::read_dir(dir).into_iter().flatten().flatten() {
+        let p = e.path();
+        let is_dir = e.file_type().is_ok_and(|t| t.is_dir());
+        out.push(p.clone());
+        if is_dir {
+            walk_all(&p, out);
+        }
+    }
 }
 
 fn walk(dir: &Path, out: &mut Vec<PathBuf>) {

@@ -59,3 +59,80 @@ pub fn kill(signal: &str, pid: u32) {
         .unwrap();
     assert!(st.success(), "kill {signal} {pid}");
 }
+
+/// The name of a test's own named domain (with this process's pid).
+pub fn domain_name(tag: &str) -> String {
+    format!("t{tag}{}", std::process::id())
+}
+
+/// Start `amsim run --domain NAME -o OUT EXTRA…` (stdout and stderr piped).
+pub fn amsim_run_domain(name: &str, out: &Path, extra: &[&str]) -> Child {
+    Command::new(env!("CARGO_BIN_EXE_amsim"))
+        .args(["run", "--domain", name, "-o"])
+        .arg(out)
+        .args(extra)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("amsim run starts")
+}
+
+/// Wait for the child's exit: its output and stdout + stderr as text.
+pub fn finish(child: Child) -> (std::process::Output, String) {
+    let o = child.wait_with_output().unwrap();
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    (o, text)
+}
+
+/// `OUT/domain.json` of a run, once it exists (bounded wait; the run must still be going).
+pub fn wait_for_domain_file(out: &Path, child: &mut Child) -> serde_json::Value {
+    let path = out.join("domain.json");
+    let start = Instant::now();
+    loop {
+        if let Some(v) = std::fs::read_to_string(&path)
+            .ok()
+            .and_then(|t| serde_json::from_str(&t).ok())
+        {
+            return v;
+        }
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the run ended before writing domain.json"
+        );
+        assert!(start.elapsed() < Duration::from_secs(120), "no domain.json");
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
+/// Files of the named domain `name` in /dev/shm (only this domain's prefix is looked at).
+pub fn shm_files_of(name: &str) -> Vec<std::path::PathBuf> {
+    let prefix = format!("amsim-{name}_");
+    std::fs::read_dir("/dev/shm")
+        .unwrap()
+        .flatten()
+        .filter(|e| e.file_name().to_string_lossy().starts_with(&prefix))
+        .map(|e| e.path())
+        .collect()
+}
+
+/// Nothing of the named domain is left: no /dev/shm file, no root, no owner or info file.
+pub fn assert_domain_clean(name: &str) {
+    let shm = shm_files_of(name);
+    assert!(shm.is_empty(), "left in /dev/shm: {shm:?}");
+    let roots = std::env::temp_dir().join("amsim-iceoryx2");
+    for f in [
+        format!("amsim-{name}"),
+        format!("amsim-{name}.owner"),
+        format!("amsim-{name}.json"),
+    ] {
+        assert!(
+            !roots.join(&f).exists(),
+            "{f} remains in {}",
+            roots.display()
+        );
+    }
+}

@@ -54,6 +54,9 @@ impl Context {
             tracing::warn!(node = role.name(), "placement not applied: {r}");
         }
         let node = services::create_node(role.name(), &spec.domain.config()?)?;
+        // This node's own directory under the root is 0750 (docs/ipc-protocol.md,
+        // "Permissions").
+        spec.domain.restrict_permissions();
         let control_board = services::open_board(&node, CONTROL_BOARD)?;
         let status_board = services::open_board(&node, &services::status_name(role))?;
         let control = services::board_reader::<ControlMsg>(&control_board, CONTROL_BOARD)?;

@@ -54,11 +54,21 @@ pub struct DomainFile {
     pub services: BTreeMap<String, String>,
     /// The run's scenario as TOML (plant parameters, references).
     pub scenario_toml: String,
+    /// The run spec amsim's own nodes read: `amsim node ROLE --spec FILE` plays the external
+    /// role with amsim's node (an external amsim plant also writes the log amsim collects).
+    #[serde(default)]
+    pub spec_file: String,
 }
 
 impl DomainFile {
-    /// The domain file of the run `spec` in `domain`.
-    pub fn new(spec: &RunSpec, domain: &Domain, external: Option<Role>, taps: usize) -> Self {
+    /// The domain file of the run `spec` (written at `spec_file`) in `domain`.
+    pub fn new(
+        spec: &RunSpec,
+        spec_file: &Path,
+        domain: &Domain,
+        external: Option<Role>,
+        taps: usize,
+    ) -> Self {
         let mut services = BTreeMap::new();
         for (key, name) in [
             ("measurement", MEASUREMENT),
@@ -94,6 +104,7 @@ impl DomainFile {
             watchdog_ms: spec.timing.watchdog_ns / 1_000_000,
             services,
             scenario_toml: spec.scenario_toml.clone(),
+            spec_file: spec_file.display().to_string(),
         }
     }
 
@@ -106,12 +117,30 @@ impl DomainFile {
 
     /// Write it to `path` (through a temporary file, so a reader never sees half).
     pub fn write_to(&self, path: &Path) -> Result<()> {
+        self.write_mode(path, 0o666)
+    }
+
+    /// Write it to `path` as [`Self::write_to`] does, owner-only (mode 0600: the copy next to
+    /// a named domain's owner file, docs/ipc-protocol.md "Permissions").
+    pub fn write_private(&self, path: &Path) -> Result<()> {
+        self.write_mode(path, 0o600)
+    }
+
+    fn write_mode(&self, path: &Path, mode: u32) -> Result<()> {
+        use std::io::Write;
+        use std::os::unix::fs::OpenOptionsExt;
         let mut tmp = path.as_os_str().to_owned();
         tmp.push(format!(".{}.tmp", std::process::id()));
         let tmp = PathBuf::from(tmp);
         let text = serde_json::to_string_pretty(self)
             .map_err(|e| IpcError::json("serializing domain.json", e))?;
-        std::fs::write(&tmp, text + "\n")
+        let _ = std::fs::remove_file(&tmp);
+        std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .mode(mode)
+            .open(&tmp)
+            .and_then(|mut f| f.write_all((text + "\n").as_bytes()))
             .and_then(|()| std::fs::rename(&tmp, path))
             .map_err(|e| IpcError::io(format!("writing {}", path.display()), e))
     }

@@ -37,6 +37,8 @@ impl Hub {
     /// Join `domain` as the orchestrator and create the run's services (the telemetry
     /// service's overflow depends on `lockstep`, see [`services::create_telemetry`]).
     pub fn open(domain: &Domain, lockstep: bool) -> Result<Self> {
+        // Owner-only from the start (docs/ipc-protocol.md, "Permissions").
+        domain.create_private_root()?;
         let node = services::create_node("orchestrator", &domain.config()?)?;
         let _ = node.try_cleanup_dead_nodes();
         let control_board = services::create_board::<ControlMsg>(&node, CONTROL_BOARD)?;
@@ -63,6 +65,9 @@ impl Hub {
             .iter()
             .map(|&r| ControlBell::open(&node, r))
             .collect::<Result<Vec<_>>>()?;
+        // Before the orchestrator announces the domain: iceoryx2 made its global management
+        // segment 0666.
+        domain.restrict_permissions();
         Ok(Self {
             control,
             status,

@@ -124,13 +124,14 @@ impl Run {
         )?);
         let file = DomainFile::new(
             &run.spec,
+            &std::path::absolute(&spec_path).unwrap_or_else(|_| spec_path.clone()),
             &run.domain,
             opts.service.external,
             opts.service.wait_for_taps,
         );
         let path = file.write(&opts.out_dir)?;
         if let Some(info) = run.domain.info_file() {
-            file.write_to(&info)?;
+            file.write_private(&info)?;
         }
         eprintln!("{}", file.announce(&path));
         run.load0 = load::Snapshot::take();
@@ -443,8 +444,10 @@ impl Run {
         let hub = self.close_hub();
 
         let ended_early = self.failure.is_some() || self.interrupted;
-        let (rows, plant) = if external == Some(Role::Plant) {
-            (Vec::new(), None) // an outside plant keeps its own log
+        let (rows, plant) = if external == Some(Role::Plant) && !self.spec.log_path.exists() {
+            // An outside plant that is not an amsim plant node on the run's spec (which
+            // writes the spec's log) keeps its own log.
+            (Vec::new(), None)
         } else {
             collect::plant_outputs(&self.spec, ended_early)?
         };
