@@ -15,8 +15,9 @@
 
 mod common;
 
+use common::ipc::{amsim_run_domain, assert_domain_clean, domain_name, finish, run_json};
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Output, Stdio};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 fn repo() -> PathBuf {
@@ -43,65 +44,11 @@ fn temp_dir(name: &str) -> PathBuf {
     d
 }
 
-/// This test's domain name.
-fn domain(tag: &str) -> String {
-    format!("t{tag}{}", std::process::id())
-}
-
-fn amsim_run(domain: &str, out: &Path, extra: &[&str]) -> Child {
-    Command::new(env!("CARGO_BIN_EXE_amsim"))
-        .args(["run", "--domain", domain, "-o"])
-        .arg(out)
-        .args(extra)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("amsim run starts")
-}
-
 fn example(script: &str, args: &[&str]) -> Command {
     let mut c = Command::new(python());
     c.arg(repo().join("examples/python").join(script))
         .args(args);
     c
-}
-
-fn finish(child: Child) -> (Output, String) {
-    let o = child.wait_with_output().unwrap();
-    let text = format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    );
-    (o, text)
-}
-
-fn run_json(out: &Path) -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap()
-}
-
-/// Nothing of the named domain is left: no /dev/shm file, no root, no owner or info file.
-fn assert_clean(name: &str) {
-    let prefix = format!("amsim-{name}_");
-    let shm: Vec<_> = std::fs::read_dir("/dev/shm")
-        .unwrap()
-        .flatten()
-        .filter(|e| e.file_name().to_string_lossy().starts_with(&prefix))
-        .map(|e| e.path())
-        .collect();
-    assert!(shm.is_empty(), "left in /dev/shm: {shm:?}");
-    let roots = std::env::temp_dir().join("amsim-iceoryx2");
-    for f in [
-        format!("amsim-{name}"),
-        format!("amsim-{name}.owner"),
-        format!("amsim-{name}.json"),
-    ] {
-        assert!(
-            !roots.join(&f).exists(),
-            "{f} remains in {}",
-            roots.display()
-        );
-    }
 }
 
 /// Rows of a CSV (header dropped).
@@ -158,9 +105,9 @@ const JUMP_BOUND_M: f64 = 0.35;
 
 #[test]
 fn a_python_controller_flies_the_paper_scenario_in_lockstep() {
-    let name = domain("ctl");
+    let name = domain_name("ctl");
     let out = temp_dir("ctl");
-    let run = amsim_run(
+    let run = amsim_run_domain(
         &name,
         &out,
         &["--external", "controller", "--watchdog-ms", LOADED],
@@ -209,13 +156,13 @@ fn a_python_controller_flies_the_paper_scenario_in_lockstep() {
     assert_eq!(dom["prefix"], format!("amsim-{name}_"));
     assert_eq!(dom["layout_version"], 1);
     assert_eq!(dom["services"]["command"], "amsim/command");
-    assert_clean(&name);
+    assert_domain_clean(&name);
     std::fs::remove_dir_all(out).unwrap();
 }
 
 #[test]
 fn a_python_controller_completes_a_5_s_realtime_run() {
-    let name = domain("rt");
+    let name = domain_name("rt");
     let out = temp_dir("rt");
     // The calm scenario (no wind): held commands after a late Python answer cannot make it
     // run away; a generous watchdog for a loaded machine. No timing is asserted.
@@ -233,7 +180,7 @@ fn a_python_controller_completes_a_5_s_realtime_run() {
         args.push("--set");
         args.push(Box::leak(format!("disturbance.{ch}=[]").into_boxed_str()));
     }
-    let run = amsim_run(&name, &out, &args);
+    let run = amsim_run_domain(&name, &out, &args);
     let py = example("controller.py", &["--domain", &name])
         .output()
         .unwrap();
@@ -250,15 +197,15 @@ fn a_python_controller_completes_a_5_s_realtime_run() {
     assert_eq!(json["plant"]["rows_logged"], 5_001);
     assert!(json["plant"]["deadline_misses"].is_u64());
     assert_eq!(rows(&out.join("cngftsm.csv")).len(), 5_001);
-    assert_clean(&name);
+    assert_domain_clean(&name);
     std::fs::remove_dir_all(out).unwrap();
 }
 
 #[test]
 fn the_python_tap_reproduces_amsims_csv_byte_for_byte_in_lockstep() {
-    let name = domain("tap");
+    let name = domain_name("tap");
     let out = temp_dir("tap");
-    let run = amsim_run(
+    let run = amsim_run_domain(
         &name,
         &out,
         &[
@@ -288,15 +235,15 @@ fn the_python_tap_reproduces_amsims_csv_byte_for_byte_in_lockstep() {
     let json = run_json(&out);
     assert_eq!(json["taps_at_go"], 1);
     assert_eq!(json["plant"]["telemetry_dropped"], 0);
-    assert_clean(&name);
+    assert_domain_clean(&name);
     std::fs::remove_dir_all(out).unwrap();
 }
 
 #[test]
 fn a_realtime_tap_writes_only_amsims_rows() {
-    let name = domain("rtap");
+    let name = domain_name("rtap");
     let out = temp_dir("rtap");
-    let run = amsim_run(
+    let run = amsim_run_domain(
         &name,
         &out,
         &[
@@ -327,15 +274,15 @@ fn a_realtime_tap_writes_only_amsims_rows() {
     for r in &tapped {
         assert!(amsim.contains(r), "a tapped row is not in amsim's CSV: {r}");
     }
-    assert_clean(&name);
+    assert_domain_clean(&name);
     std::fs::remove_dir_all(out).unwrap();
 }
 
 #[test]
 fn killing_the_external_controller_is_reported_naming_it_and_keeps_the_rows() {
-    let name = domain("kill");
+    let name = domain_name("kill");
     let out = temp_dir("kill");
-    let mut run = amsim_run(
+    let mut run = amsim_run_domain(
         &name,
         &out,
         &["--external", "controller", "--watchdog-ms", LOADED],
@@ -360,15 +307,15 @@ fn killing_the_external_controller_is_reported_naming_it_and_keeps_the_rows() {
     let n = rows(&out.join("cngftsm.csv")).len();
     assert!((300..50_001).contains(&n), "{n} rows");
     assert_eq!(json["rows"], n as u64);
-    assert_clean(&name);
+    assert_domain_clean(&name);
     std::fs::remove_dir_all(out).unwrap();
 }
 
 #[test]
 fn a_stale_sample_index_is_rejected_by_the_plant_and_blamed_on_the_controller() {
-    let name = domain("stale");
+    let name = domain_name("stale");
     let out = temp_dir("stale");
-    let run = amsim_run(&name, &out, &["--external", "controller"]);
+    let run = amsim_run_domain(&name, &out, &["--external", "controller"]);
     let _ = example(
         "controller.py",
         &["--domain", &name, "--stale-index", "100"],
@@ -388,15 +335,15 @@ fn a_stale_sample_index_is_rejected_by_the_plant_and_blamed_on_the_controller() 
         .unwrap()
         .contains("plant rejected"));
     assert_eq!(rows(&out.join("cngftsm.csv")).len(), 100);
-    assert_clean(&name);
+    assert_domain_clean(&name);
     std::fs::remove_dir_all(out).unwrap();
 }
 
 #[test]
 fn an_external_controller_that_never_joins_times_out_with_a_clear_message() {
-    let name = domain("never");
+    let name = domain_name("never");
     let out = temp_dir("never");
-    let run = amsim_run(
+    let run = amsim_run_domain(
         &name,
         &out,
         &["--external", "controller", "--join-timeout-s", "1"],
@@ -407,15 +354,15 @@ fn an_external_controller_that_never_joins_times_out_with_a_clear_message() {
         text.contains("external controller: no process joined within 1 s"),
         "{text}"
     );
-    assert_clean(&name);
+    assert_domain_clean(&name);
     std::fs::remove_dir_all(out).unwrap();
 }
 
 #[test]
 fn an_external_process_with_another_layout_version_is_refused() {
-    let name = domain("layout");
+    let name = domain_name("layout");
     let out = temp_dir("layout");
-    let run = amsim_run(&name, &out, &["--external", "controller"]);
+    let run = amsim_run_domain(&name, &out, &["--external", "controller"]);
     let script = format!(
         "import sys, time\nsys.path.insert(0, {:?})\nimport amsim_ipc as a\n\
          s = a.Session(domain={name:?})\ns.join('controller')\ns._current.layout = 99\n\
@@ -435,15 +382,15 @@ fn an_external_process_with_another_layout_version_is_refused() {
         text.contains("external controller: joined (pid") && text.contains("layout version 99"),
         "{text}"
     );
-    assert_clean(&name);
+    assert_domain_clean(&name);
     std::fs::remove_dir_all(out).unwrap();
 }
 
 #[test]
 fn a_second_run_on_a_live_domain_is_refused_naming_the_first() {
-    let name = domain("twice");
+    let name = domain_name("twice");
     let out = temp_dir("twice");
-    let first = amsim_run(
+    let first = amsim_run_domain(
         &name,
         &out.join("a"),
         &["--external", "controller", "--join-timeout-s", "120"],
@@ -453,7 +400,7 @@ fn a_second_run_on_a_live_domain_is_refused_naming_the_first() {
         assert!(start.elapsed() < Duration::from_secs(60), "no domain.json");
         std::thread::sleep(Duration::from_millis(10));
     }
-    let second = amsim_run(&name, &out.join("b"), &[]);
+    let second = amsim_run_domain(&name, &out.join("b"), &[]);
     let (o, text) = finish(second);
     assert_eq!(o.status.code(), Some(1), "{text}");
     assert!(
@@ -470,6 +417,6 @@ fn a_second_run_on_a_live_domain_is_refused_naming_the_first() {
     assert!(st.success());
     let (o, text) = finish(first);
     assert_eq!(o.status.code(), Some(130), "{text}");
-    assert_clean(&name);
+    assert_domain_clean(&name);
     std::fs::remove_dir_all(out).unwrap();
 }

@@ -8,6 +8,10 @@
 //! domain is claimed with an owner file `$TMPDIR/amsim-iceoryx2/amsim-NAME.owner` holding the
 //! orchestrator's pid: a second run asking for a live domain is refused
 //! ([`IpcError::DomainInUse`]); a dead owner's files are removed ([`remove_stale_domains`]).
+//!
+//! Everything of a domain is owner-only: [`Domain::create_private_root`] before iceoryx2 makes
+//! its directories, [`Domain::restrict_permissions`] after it made its files (iceoryx2 0.10
+//! gives one segment mode 0666 and its directories 0750, with an explicit `chmod`).
 
 use crate::error::{IpcError, Result};
 use iceoryx2::config::Config;
@@ -424,6 +428,46 @@ mod tests {
         for bad in ["", "a_b", "a/b", "dé", &"x".repeat(MAX_NAME_LEN + 1)] {
             assert!(Domain::named(bad).is_err(), "{bad:?}");
         }
+    }
+
+    #[test]
+    fn restricting_narrows_only_this_domains_files_to_the_owner() {
+        use std::os::unix::fs::PermissionsExt;
+        let mode = |p: &Path| std::fs::metadata(p).unwrap().permissions().mode() & 0o7777;
+        let set = |p: &Path, m: u32| {
+            std::fs::set_permissions(p, std::fs::Permissions::from_mode(m)).unwrap()
+        };
+        let d = Domain::named(&format!("permtest{}", std::process::id())).unwrap();
+        let other = Domain::named(&format!("permother{}", std::process::id())).unwrap();
+        d.create_private_root().unwrap();
+        assert_eq!(mode(&d.root), 0o700);
+        let services = PathBuf::from(d.config().unwrap().global.service_dir().to_string());
+        assert_eq!(mode(&services), 0o700, "{}", services.display());
+        let shm = Path::new(SHM_DIR).join(format!("{}mgmt", d.prefix));
+        let foreign = Path::new(SHM_DIR).join(format!("{}mgmt", other.prefix));
+        let sub = d.root.join("nodes/42");
+        std::fs::create_dir_all(&sub).unwrap();
+        let tag = sub.join("x.port_tag");
+        for (p, m) in [(&shm, 0o666), (&foreign, 0o666), (&tag, 0o440)] {
+            std::fs::write(p, b"x").unwrap();
+            set(p, m);
+        }
+        set(&sub, 0o750);
+        set(&d.root, 0o755);
+        assert_eq!(d.restrict_permissions(), 4);
+        assert_eq!(mode(&shm), 0o600);
+        assert_eq!(mode(&sub), 0o700);
+        assert_eq!(mode(&tag), 0o400);
+        assert_eq!(mode(&d.root), 0o700);
+        assert_eq!(
+            mode(&foreign),
+            0o666,
+            "another domain's file is not touched"
+        );
+        assert_eq!(d.restrict_permissions(), 0, "nothing left to narrow");
+        d.remove_resources();
+        std::fs::remove_file(&foreign).unwrap();
+        assert!(d.shm_files().is_empty() && !d.root.exists());
     }
 
     #[test]

@@ -23,7 +23,7 @@ use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::WaitSetBuilder;
 use iceoryx2::prelude::{CallbackProgression, ServiceName, SignalHandlingMode, WaitSet};
 use iceoryx2::service::port_factory::{blackboard, publish_subscribe};
-use std::path::PathBuf;
+use std::path::Path;
 use std::time::{Duration, Instant};
 
 /// How long the tap sleeps between polls of the telemetry subscriber.
@@ -71,12 +71,7 @@ fn retry<T>(deadline: Instant, mut f: impl FnMut() -> Result<T>) -> Result<T> {
 }
 
 /// Read a live run's domain file at `path` (waiting until `deadline`).
-fn read_info(
-    name: &str,
-    path: &PathBuf,
-    deadline: Instant,
-    timeout: Duration,
-) -> Result<DomainFile> {
+fn read_info(name: &str, path: &Path, deadline: Instant, timeout: Duration) -> Result<DomainFile> {
     loop {
         let info = std::fs::read_to_string(path)
             .ok()
