@@ -34,6 +34,9 @@ pub const DRAIN: Duration = Duration::from_millis(200);
 pub const NODE_NAME: &str = "c-tap";
 
 /// What [`Tap::next`] found.
+// Returned by value once per row and copied straight into the caller's struct: boxing the
+// row would allocate per row for nothing.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Next {
     /// The next row.
