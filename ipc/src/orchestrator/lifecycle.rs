@@ -307,6 +307,11 @@ impl Run {
             return;
         }
         let s = self.last_statuses[role.index()];
+        if Phase::from_u32(s.phase) == Phase::Done {
+            // It finished (an external plant: the run is complete, `plant_ended` says so next)
+            // and may already have exited: that is no death.
+            return;
+        }
         let gone = s.pid != 0 && !alive(s.pid as u32);
         let failed = Phase::from_u32(s.phase) == Phase::Failed;
         if gone || failed {
