@@ -84,7 +84,13 @@ pub fn common_stall(longest: &[(u64, u64)]) -> Option<u64> {
     if longest.is_empty() || longest.iter().any(|&(len, _)| len == 0) {
         return None;
     }
-    let start = longest.iter().map(|&(len, end)| end - len).max()?;
+    // A stall that ends before it began (a garbled status board) has no overlap.
+    let start = longest
+        .iter()
+        .map(|&(len, end)| end.checked_sub(len))
+        .collect::<Option<Vec<u64>>>()?
+        .into_iter()
+        .max()?;
     let end = longest.iter().map(|&(_, end)| end).min()?;
     let overlap = end.checked_sub(start)?;
     (overlap >= STALL_MIN_NS).then_some(overlap)
@@ -142,5 +148,7 @@ mod tests {
             common_stall(&[(100 * MS, 1_000 * MS), (100 * MS, 2_000 * MS)]),
             None
         );
+        // A garbled board (a stall longer than the clock reading at its end): none, no panic.
+        assert_eq!(common_stall(&[(u64::MAX, 5), (100 * MS, 2_000 * MS)]), None);
     }
 }
