@@ -8,6 +8,10 @@
 //! domain is claimed with an owner file `$TMPDIR/amsim-iceoryx2/amsim-NAME.owner` holding the
 //! orchestrator's pid: a second run asking for a live domain is refused
 //! ([`IpcError::DomainInUse`]); a dead owner's files are removed ([`remove_stale_domains`]).
+//!
+//! Everything of a domain is owner-only: [`Domain::create_private_root`] before iceoryx2 makes
+//! its directories, [`Domain::restrict_permissions`] after it made its files (iceoryx2 0.10
+//! gives one segment mode 0666 and its directories 0750, with an explicit `chmod`).
 
 use crate::error::{IpcError, Result};
 use iceoryx2::config::Config;
@@ -233,6 +237,52 @@ impl Domain {
         n
     }
 
+    /// Create the domain's root and iceoryx2's service and node directories in it owner-only
+    /// (0700), before any iceoryx2 object of the domain exists. iceoryx2 0.10 creates a missing
+    /// directory with mode 0750 and then `chmod`s it explicitly (so a umask cannot narrow it),
+    /// but leaves an existing one as it is (measured: docs/ipc-protocol.md, "Permissions").
+    pub fn create_private_root(&self) -> Result<()> {
+        let config = self.config()?;
+        for dir in [
+            self.root.clone(),
+            PathBuf::from(config.global.service_dir().to_string()),
+            PathBuf::from(config.global.node_dir().to_string()),
+        ] {
+            create_private_dir(&dir)?;
+        }
+        Ok(())
+    }
+
+    /// Take the group and other permission bits off every file of this domain (in
+    /// `/dev/shm` and under its root, directories included) that this process's user owns.
+    /// iceoryx2 0.10 gives its global management segment mode 0666 and a node's own directory
+    /// 0750 with an explicit `fchmod`/`chmod`; every amsim process of a run calls this right
+    /// after creating its iceoryx2 node (the hub also after creating the services). Returns
+    /// how many modes were changed; files that vanish meanwhile are skipped.
+    pub fn restrict_permissions(&self) -> usize {
+        use std::os::unix::fs::{MetadataExt, PermissionsExt};
+        // SAFETY: geteuid has no preconditions.
+        let me = unsafe { libc::geteuid() };
+        let mut paths = self.shm_files();
+        paths.push(self.root.clone());
+        walk_all(&self.root, &mut paths);
+        let mut changed = 0;
+        for p in paths {
+            let Ok(m) = std::fs::symlink_metadata(&p) else {
+                continue;
+            };
+            let mode = m.permissions().mode() & 0o7777;
+            if m.file_type().is_symlink() || m.uid() != me || mode & 0o077 == 0 {
+                continue;
+            }
+            let narrowed = std::fs::Permissions::from_mode(mode & 0o700);
+            if std::fs::set_permissions(&p, narrowed).is_ok() {
+                changed += 1;
+            }
+        }
+        changed
+    }
+
     /// The pid of the process that owns this domain (from the prefix).
     pub fn owner_pid(&self) -> Option<u32> {
         owner_of(&self.prefix)
@@ -330,6 +380,18 @@ fn files_with_prefix(dir: &Path, prefix: &str) -> Vec<PathBuf> {
         .collect()
 }
 
+/// Every entry under `dir`, directories included (not `dir` itself).
+fn walk_all(dir: &Path, out: &mut Vec<PathBuf>) {
+    for e in std::fs::read_dir(dir).into_iter().flatten().flatten() {
+        let p = e.path();
+        let is_dir = e.file_type().is_ok_and(|t| t.is_dir());
+        out.push(p.clone());
+        if is_dir {
+            walk_all(&p, out);
+        }
+    }
+}
+
 fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
     for e in std::fs::read_dir(dir).into_iter().flatten().flatten() {
         let p = e.path();
@@ -366,6 +428,46 @@ mod tests {
         for bad in ["", "a_b", "a/b", "dé", &"x".repeat(MAX_NAME_LEN + 1)] {
             assert!(Domain::named(bad).is_err(), "{bad:?}");
         }
+    }
+
+    #[test]
+    fn restricting_narrows_only_this_domains_files_to_the_owner() {
+        use std::os::unix::fs::PermissionsExt;
+        let mode = |p: &Path| std::fs::metadata(p).unwrap().permissions().mode() & 0o7777;
+        let set = |p: &Path, m: u32| {
+            std::fs::set_permissions(p, std::fs::Permissions::from_mode(m)).unwrap()
+        };
+        let d = Domain::named(&format!("permtest{}", std::process::id())).unwrap();
+        let other = Domain::named(&format!("permother{}", std::process::id())).unwrap();
+        d.create_private_root().unwrap();
+        assert_eq!(mode(&d.root), 0o700);
+        let services = PathBuf::from(d.config().unwrap().global.service_dir().to_string());
+        assert_eq!(mode(&services), 0o700, "{}", services.display());
+        let shm = Path::new(SHM_DIR).join(format!("{}mgmt", d.prefix));
+        let foreign = Path::new(SHM_DIR).join(format!("{}mgmt", other.prefix));
+        let sub = d.root.join("nodes/42");
+        std::fs::create_dir_all(&sub).unwrap();
+        let tag = sub.join("x.port_tag");
+        for (p, m) in [(&shm, 0o666), (&foreign, 0o666), (&tag, 0o440)] {
+            std::fs::write(p, b"x").unwrap();
+            set(p, m);
+        }
+        set(&sub, 0o750);
+        set(&d.root, 0o755);
+        assert_eq!(d.restrict_permissions(), 4);
+        assert_eq!(mode(&shm), 0o600);
+        assert_eq!(mode(&sub), 0o700);
+        assert_eq!(mode(&tag), 0o400);
+        assert_eq!(mode(&d.root), 0o700);
+        assert_eq!(
+            mode(&foreign),
+            0o666,
+            "another domain's file is not touched"
+        );
+        assert_eq!(d.restrict_permissions(), 0, "nothing left to narrow");
+        d.remove_resources();
+        std::fs::remove_file(&foreign).unwrap();
+        assert!(d.shm_files().is_empty() && !d.root.exists());
     }
 
     #[test]

@@ -124,13 +124,14 @@ impl Run {
         )?);
         let file = DomainFile::new(
             &run.spec,
+            &std::path::absolute(&spec_path).unwrap_or_else(|_| spec_path.clone()),
             &run.domain,
             opts.service.external,
             opts.service.wait_for_taps,
         );
         let path = file.write(&opts.out_dir)?;
         if let Some(info) = run.domain.info_file() {
-            file.write_to(&info)?;
+            file.write_private(&info)?;
         }
         eprintln!("{}", file.announce(&path));
         run.load0 = load::Snapshot::take();
@@ -306,6 +307,11 @@ impl Run {
             return;
         }
         let s = self.last_statuses[role.index()];
+        if Phase::from_u32(s.phase) == Phase::Done {
+            // It finished (an external plant: the run is complete, `plant_ended` says so next)
+            // and may already have exited: that is no death.
+            return;
+        }
         let gone = s.pid != 0 && !alive(s.pid as u32);
         let failed = Phase::from_u32(s.phase) == Phase::Failed;
         if gone || failed {
@@ -443,8 +449,10 @@ impl Run {
         let hub = self.close_hub();
 
         let ended_early = self.failure.is_some() || self.interrupted;
-        let (rows, plant) = if external == Some(Role::Plant) {
-            (Vec::new(), None) // an outside plant keeps its own log
+        let (rows, plant) = if external == Some(Role::Plant) && !self.spec.log_path.exists() {
+            // An outside plant that is not an amsim plant node on the run's spec (which
+            // writes the spec's log) keeps its own log.
+            (Vec::new(), None)
         } else {
             collect::plant_outputs(&self.spec, ended_early)?
         };
