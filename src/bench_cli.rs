@@ -43,6 +43,9 @@ pub struct IpcArgs {
     /// uds-stream, uds-dgram, udp); the chain runs when iox-event is included.
     #[arg(long, value_delimiter = ',')]
     pub transports: Vec<String>,
+    /// No progress line and no line per case.
+    #[arg(long, short)]
+    pub quiet: bool,
 }
 
 /// Run `amsim bench …`.
@@ -79,19 +82,36 @@ fn ipc(args: &IpcArgs) -> Result<ExitCode> {
             spec_env: None,
         },
     };
+    // The suite runs the plan's cases in order: the bar names the case under way.
+    let cases = amsim_ipcbench::plan::cases(opts.quick, &opts.transports);
+    let bar = crate::progress::bar(
+        cases.len() as u64,
+        "bench ipc [{bar}] case {pos}/{len}: {msg} ({elapsed})",
+        crate::progress::wanted(args.quiet),
+    );
+    let name = |i: usize| cases.get(i).map_or(String::new(), |c| c.label());
+    bar.set_message(name(0));
     let report = suite::run(&opts, |i, n, r| {
         let what = match &r.status {
             Status::Ok => "ok".to_string(),
             Status::NotApplicable { .. } => "n/a".to_string(),
             Status::Failed { reason } => format!("FAILED: {reason}"),
         };
-        eprintln!(
+        let line = format!(
             "[{}/{n}] {} ({:.1} s) {what}",
             i + 1,
             r.case.label(),
             r.elapsed_s
         );
-    })?;
+        if !args.quiet {
+            // Above the bar on a terminal, a plain line in a pipe.
+            bar.suspend(|| eprintln!("{line}"));
+        }
+        bar.set_position(i as u64 + 1);
+        bar.set_message(name(i + 1));
+    });
+    bar.finish_and_clear();
+    let report = report?;
     crate::plots_bench::write_all(&args.out, &report.results)?;
     print!("{}", report.table);
     println!("outputs written to {}", args.out.display());

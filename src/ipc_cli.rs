@@ -115,6 +115,9 @@ pub struct RunCmd {
     /// into the CSV and run.json it would have written (marked recovered), then remove it.
     #[arg(long, value_name = "DIR")]
     pub recover: Option<PathBuf>,
+    /// No progress line (it is shown only when stderr is a terminal).
+    #[arg(long, short)]
+    pub quiet: bool,
 }
 
 /// A role an outside process may play (CLI form).
@@ -289,11 +292,34 @@ pub fn run(cmd: &RunCmd) -> Result<ExitCode> {
     let json_path = cmd.out.join("run.json");
     // The outputs are written while the plant's log still exists: if writing fails, the log
     // stays for `--recover`.
-    let (outcome, saved) = amsim_ipc::orchestrator::run_then(&opts, |outcome| {
+    let mut bar: Option<indicatif::ProgressBar> = None;
+    let show = crate::progress::wanted(cmd.quiet);
+    let mut on_progress = |p: &amsim_ipc::orchestrator::RunProgress| {
+        if !show {
+            return;
+        }
+        let b = bar.get_or_insert_with(|| {
+            crate::progress::bar(
+                p.planned,
+                &format!(
+                    "{} run [{{bar}}] {{pos}}/{{len}} samples{{msg}}, eta {{eta}}",
+                    mode.name()
+                ),
+                true,
+            )
+        });
+        b.set_position(p.done);
+        b.set_message(progress_message(mode, p));
+    };
+    let result = amsim_ipc::orchestrator::run_observed(&opts, &mut on_progress, |outcome| {
         crate::csv::write_file(&csv_path, &outcome.rows)
             .with_context(|| format!("writing {}", csv_path.display()))?;
         write_json(&json_path, &outcome.report)
-    })?;
+    });
+    if let Some(b) = bar.take() {
+        b.finish_and_clear();
+    }
+    let (outcome, saved) = result?;
     saved?;
 
     let r = &outcome.report;
@@ -378,6 +404,25 @@ pub fn run(cmd: &RunCmd) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// The part of `amsim run`'s progress line after the sample count: misses so far (realtime)
+/// and the sensor-to-actuator p99 so far, from the plant's progress board.
+pub fn progress_message(mode: Mode, p: &amsim_ipc::orchestrator::RunProgress) -> String {
+    let Some(b) = &p.board else {
+        return String::new();
+    };
+    let mut s = String::new();
+    if mode == Mode::Realtime {
+        s.push_str(&format!(", {} deadline misses", b.deadline_misses));
+    }
+    if b.latency_count > 0 {
+        s.push_str(&format!(
+            ", sensor-to-actuator p99 {:.1} µs",
+            b.latency_p99_ns as f64 / 1000.0
+        ));
+    }
+    s
+}
+
 /// The command envelope of `cmd` for `scenario` (its default where a limit is not given).
 fn envelope(cmd: &RunCmd, scenario: &amsim_controller::Scenario) -> Result<Envelope> {
     let mut e = Envelope::default_for(scenario);
@@ -456,6 +501,33 @@ fn recover(dir: &std::path::Path, explicit: bool) -> Result<ExitCode> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_progress_message_says_misses_in_realtime_and_the_p99_so_far() {
+        use amsim_ipc::orchestrator::RunProgress;
+        use amsim_ipc::payload::ProgressMsg;
+        let mut p = RunProgress {
+            done: 10,
+            planned: 100,
+            board: None,
+        };
+        assert_eq!(progress_message(Mode::Realtime, &p), "");
+        p.board = Some(ProgressMsg {
+            layout: 1,
+            deadline_misses: 4,
+            latency_count: 9,
+            latency_p99_ns: 81_240,
+            ..ProgressMsg::default()
+        });
+        assert_eq!(
+            progress_message(Mode::Realtime, &p),
+            ", 4 deadline misses, sensor-to-actuator p99 81.2 µs"
+        );
+        assert_eq!(
+            progress_message(Mode::Lockstep, &p),
+            ", sensor-to-actuator p99 81.2 µs"
+        );
+    }
 
     #[test]
     fn pin_specs_parse_and_bad_ones_are_rejected() {

@@ -62,6 +62,10 @@ enum Command {
     /// Benchmarks (`amsim bench ipc`: IPC latency of iceoryx2 against sockets).
     #[command(subcommand)]
     Bench(amsim::bench_cli::BenchCmd),
+    /// Look at a live run (`amsim run --domain NAME`) from another terminal: time, stage,
+    /// errors now and worst so far, misses, latency, nodes and charts; without --domain, list
+    /// the live domains.
+    Watch(amsim::watch::WatchCmd),
 }
 
 #[derive(Subcommand)]
@@ -92,6 +96,9 @@ struct RunArgs {
     /// every row.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
     csv_every: Option<u64>,
+    /// No progress bar (it is shown only on a terminal, for runs longer than 2 s).
+    #[arg(long, short)]
+    quiet: bool,
 }
 
 fn run_study(args: &RunArgs, kinds: &[ControllerKind]) -> Result<ExitCode> {
@@ -104,7 +111,16 @@ fn run_study(args: &RunArgs, kinds: &[ControllerKind]) -> Result<ExitCode> {
         },
         plots: true,
     };
-    let written = study::run(&args.out, &sc, kinds, &opts)?;
+    let progress = amsim::progress::StudyProgress::new();
+    let total = kinds.len() as u64 * (sc.scenario.intervals() + 1);
+    let written = std::thread::scope(|scope| {
+        if amsim::progress::wanted(args.quiet) {
+            scope.spawn(|| progress.follow(total, "simulating"));
+        }
+        let written = study::run_counted(&args.out, &sc, kinds, &opts, &progress.rows);
+        progress.finish();
+        written
+    })?;
     let t = &written.timings;
     tracing::info!(
         loops_s = t.loops,
@@ -188,6 +204,7 @@ fn main() -> ExitCode {
         Command::Run(cmd) => amsim::ipc_cli::run(&cmd),
         Command::Node(cmd) => amsim::ipc_cli::node(&cmd),
         Command::Bench(cmd) => amsim::bench_cli::run(&cmd),
+        Command::Watch(cmd) => amsim::watch::run(&cmd),
         Command::Scenario(ScenarioCommand::Show { name }) => {
             match amsim_controller::scenario::embedded(&name) {
                 Some(text) => {

@@ -23,7 +23,11 @@ use amsim_controller::{ClosedLoop, ControllerKind, Divergence, Sample};
 use anyhow::{bail, Context, Result};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
+
+/// The loops add their rows to the progress counter in chunks of this many.
+pub const PROGRESS_ROWS: u64 = 1024;
 
 /// Which rows go into the CSVs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -140,7 +144,13 @@ fn check_space(
 }
 
 /// One controller: the loop with its row consumers.
-fn run_one(sc: &LoadedScenario, kind: ControllerKind, out: &Path, opts: &Options) -> Outcome {
+fn run_one(
+    sc: &LoadedScenario,
+    kind: ControllerKind,
+    out: &Path,
+    opts: &Options,
+    progress: &AtomicU64,
+) -> Outcome {
     let started = Instant::now();
     let s = &sc.scenario;
     // The set-point at t = 0 (the paper's constant one; a phased reference's first phase).
@@ -170,12 +180,16 @@ fn run_one(sc: &LoadedScenario, kind: ControllerKind, out: &Path, opts: &Options
             }
         }
         rows += 1;
+        if rows % PROGRESS_ROWS == 0 {
+            progress.fetch_add(PROGRESS_ROWS, Ordering::Relaxed);
+        }
         if let Err(e) = outcome {
             divergence = Some(e);
             break;
         }
     }
     let loop_seconds = started.elapsed().as_secs_f64();
+    progress.fetch_add(rows % PROGRESS_ROWS, Ordering::Relaxed);
     if let Some(st) = stream {
         csv_result = Some((path, st.finish()));
     }
@@ -218,6 +232,18 @@ pub fn run(
     kinds: &[ControllerKind],
     opts: &Options,
 ) -> Result<Written> {
+    run_counted(out, sc, kinds, opts, &AtomicU64::new(0))
+}
+
+/// [`run`], adding the rows the loops produce to `progress` as they go (every
+/// [`PROGRESS_ROWS`], and the rest at the end), for a progress bar.
+pub fn run_counted(
+    out: &Path,
+    sc: &LoadedScenario,
+    kinds: &[ControllerKind],
+    opts: &Options,
+    progress: &AtomicU64,
+) -> Result<Written> {
     std::fs::create_dir_all(out)
         .with_context(|| format!("cannot create output directory {}", out.display()))?;
     let _lock = OutLock::acquire(out)?;
@@ -226,7 +252,7 @@ pub fn run(
     let outcomes: Vec<Outcome> = std::thread::scope(|scope| {
         let handles: Vec<_> = kinds
             .iter()
-            .map(|&kind| scope.spawn(move || run_one(sc, kind, out, opts)))
+            .map(|&kind| scope.spawn(move || run_one(sc, kind, out, opts, progress)))
             .collect();
         handles
             .into_iter()

@@ -250,6 +250,39 @@ pub struct StatusMsg {
     pub stall_longest_end_ns: u64,
 }
 
+/// Plant → anyone (`amsim/progress`, a blackboard): the loop's counters and its
+/// sensor → actuator latency so far, refreshed by the plant at most every
+/// [`crate::services::PROGRESS_EVERY`] of wall time (and at the end), for `amsim run`'s
+/// progress line and `amsim watch`. An outside plant need not write it (it then stays at
+/// layout 0).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+#[repr(C)]
+#[type_name("amsim::ProgressMsg")]
+pub struct ProgressMsg {
+    /// [`LAYOUT_VERSION`] (0 before the plant first wrote the board).
+    pub layout: u32,
+    /// Padding (always 0).
+    pub _pad: u32,
+    /// Rows logged so far.
+    pub done: u64,
+    /// Realtime: samples whose command missed its deadline so far.
+    pub deadline_misses: u64,
+    /// Realtime: commands that arrived after their deadline so far.
+    pub late_commands: u64,
+    /// Sensor → actuator latencies recorded so far.
+    pub latency_count: u64,
+    /// Their median, ns.
+    pub latency_p50_ns: u64,
+    /// Their 99th percentile, ns.
+    pub latency_p99_ns: u64,
+    /// Their 99.9th percentile, ns.
+    pub latency_p999_ns: u64,
+    /// Their largest value, ns.
+    pub latency_max_ns: u64,
+    /// When the plant wrote this, monotonic ns.
+    pub updated_ns: u64,
+}
+
 /// Plant → anyone (`amsim/telemetry`): one whole row of the run's CSV, in `COLUMNS` order
 /// (MODEL.md §9), published as the plant logs it.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]

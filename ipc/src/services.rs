@@ -9,6 +9,7 @@
 //! | `amsim/control`             | blackboard | orchestrator | all nodes               |
 //! | `amsim/status/<role>`       | blackboard | that node    | orchestrator            |
 //! | `amsim/telemetry`           | pub/sub    | plant        | anyone (taps)           |
+//! | `amsim/progress`            | blackboard | plant        | orchestrator, watchers  |
 //!
 //! A publisher wakes nobody, so every pub/sub service is paired with an event service: the
 //! writer sends, then notifies [`DATA`]. The orchestrator also notifies [`CONTROL`] on each
@@ -61,6 +62,11 @@ pub const COMMAND: &str = "amsim/command";
 pub const CONTROL_BOARD: &str = "amsim/control";
 /// The telemetry service (whole CSV rows, for taps).
 pub const TELEMETRY: &str = "amsim/telemetry";
+/// The progress blackboard (the plant's counters and latency so far, [`crate::payload::ProgressMsg`]).
+pub const PROGRESS_BOARD: &str = "amsim/progress";
+/// The least wall time between two updates of the progress board by the plant (reading the
+/// latency percentiles walks a histogram: a few times per second keeps that off the loop).
+pub const PROGRESS_EVERY: std::time::Duration = std::time::Duration::from_millis(100);
 /// Telemetry rows kept for a tap that attaches late.
 pub const TELEMETRY_HISTORY: usize = 256;
 /// Telemetry rows a tap may fall behind (lockstep: before the plant waits for it).

@@ -35,6 +35,20 @@ impl Latency {
         self.record(later.saturating_sub(earlier));
     }
 
+    /// Count, p50, p99, p99.9 and max in ns (what the progress board carries).
+    pub fn quantiles_ns(&self) -> [u64; 5] {
+        if self.hist.is_empty() {
+            return [0; 5];
+        }
+        [
+            self.hist.len(),
+            self.hist.value_at_quantile(0.5),
+            self.hist.value_at_quantile(0.99),
+            self.hist.value_at_quantile(0.999),
+            self.hist.max(),
+        ]
+    }
+
     /// The percentiles.
     pub fn summary(&self) -> Summary {
         let us = |v: u64| v as f64 / 1000.0;

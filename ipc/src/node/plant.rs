@@ -16,10 +16,14 @@ use crate::clock::{self, now_ns};
 use crate::error::{IpcError, Result};
 use crate::log::AsyncLog;
 use crate::payload::{
-    check_layout, CommandMsg, MeasurementMsg, TelemetryMsg, WireCommand, LAYOUT_VERSION,
+    check_layout, CommandMsg, MeasurementMsg, ProgressMsg, TelemetryMsg, WireCommand,
+    LAYOUT_VERSION,
 };
 use crate::role::Role;
-use crate::services::{Intake, Outlet, TelemetryOutlet, COMMAND, MEASUREMENT};
+use crate::services::{
+    self, Intake, Outlet, Svc, TelemetryOutlet, COMMAND, MEASUREMENT, PROGRESS_BOARD,
+    PROGRESS_EVERY,
+};
 use crate::spec::{CommandPolicy, Envelope, Mode, Timing};
 use amsim_controller::closed_loop::{assemble_sample, ControllerOutput, PlantStack};
 use amsim_controller::Divergence;
@@ -36,6 +40,7 @@ pub struct PlantNode {
     outlet: Outlet<MeasurementMsg>,
     intake: Intake<CommandMsg>,
     telemetry: TelemetryOutlet,
+    progress: ProgressBoard,
     log: AsyncLog,
     plant: PlantStack,
     intervals: u64,
@@ -66,6 +71,7 @@ impl Node for PlantNode {
         let outlet = Outlet::<MeasurementMsg>::open(&ctx.node, MEASUREMENT)?;
         let intake = Intake::<CommandMsg>::open(&ctx.node, COMMAND)?;
         let telemetry = TelemetryOutlet::open(&ctx.node)?;
+        let progress = ProgressBoard::open(&ctx.node)?;
         let log = AsyncLog::create(&ctx.spec.log_path)?;
         let plant = PlantStack::from_scenario(&ctx.scenario);
         let intervals = ctx.scenario.intervals();
@@ -73,6 +79,7 @@ impl Node for PlantNode {
             outlet,
             intake,
             telemetry,
+            progress,
             log,
             plant,
             intervals,
@@ -178,6 +185,8 @@ impl Node for PlantNode {
         report.loop_seconds = elapsed;
         report.samples_per_second = report.rows_logged as f64 / elapsed.max(1e-9);
         report.latency = self.hists.summary();
+        self.progress
+            .write(report.rows_logged, report, &self.hists, now_ns());
         report.telemetry_dropped = self.telemetry.dropped();
         report.divergence = self.divergence.as_ref().map(|d| d.to_string());
         if let Err(e) = &result {
@@ -188,6 +197,51 @@ impl Node for PlantNode {
         }
         self.write_report()?;
         result.and(flushed)
+    }
+}
+
+/// The plant's writer of `amsim/progress` ([`ProgressMsg`]), refreshed at most every
+/// [`PROGRESS_EVERY`].
+struct ProgressBoard {
+    entry: iceoryx2::port::writer::EntryHandleMut<Svc, u64, ProgressMsg>,
+    next_ns: u64,
+    _board: iceoryx2::service::port_factory::blackboard::PortFactory<Svc, u64>,
+}
+
+impl ProgressBoard {
+    fn open(node: &iceoryx2::node::Node<Svc>) -> Result<Self> {
+        let board = services::open_board(node, PROGRESS_BOARD)?;
+        let entry = services::board_writer::<ProgressMsg>(&board, PROGRESS_BOARD)?;
+        Ok(Self {
+            entry,
+            next_ns: 0,
+            _board: board,
+        })
+    }
+
+    /// Whether the board is due for a refresh at `now` (monotonic ns).
+    #[inline]
+    fn due(&self, now: u64) -> bool {
+        now >= self.next_ns
+    }
+
+    /// Publish `done` rows and the counters and latency so far.
+    fn write(&mut self, done: u64, report: &PlantReport, hists: &Hists, now: u64) {
+        let [count, p50, p99, p999, max] = hists.sensor_to_actuator_ns();
+        self.entry.update_with_copy(ProgressMsg {
+            layout: LAYOUT_VERSION,
+            _pad: 0,
+            done,
+            deadline_misses: report.deadline_misses,
+            late_commands: report.late_commands,
+            latency_count: count,
+            latency_p50_ns: p50,
+            latency_p99_ns: p99,
+            latency_p999_ns: p999,
+            latency_max_ns: max,
+            updated_ns: now,
+        });
+        self.next_ns = now + PROGRESS_EVERY.as_nanos() as u64;
     }
 }
 
@@ -289,6 +343,10 @@ impl PlantNode {
         let row = assemble_sample(self.plant.plant().params(), &meas, &truth, &out);
         self.log.push(&row);
         self.telemetry.send(TelemetryMsg::new(k, &row))?;
+        let now = now_ns();
+        if self.progress.due(now) {
+            self.progress.write(k + 1, &self.report, &self.hists, now);
+        }
         let step = if k < self.intervals {
             self.plant.advance(k, &out.command)
         } else {

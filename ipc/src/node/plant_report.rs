@@ -159,6 +159,11 @@ impl Hists {
         self.c2p.record_span(c.sent_ns, recv);
     }
 
+    /// Count, p50, p99, p99.9 and max of the sensor → actuator latency so far, ns.
+    pub(super) fn sensor_to_actuator_ns(&self) -> [u64; 5] {
+        self.s2a.quantiles_ns()
+    }
+
     pub(super) fn summary(&self) -> Latencies {
         Latencies {
             sensor_to_actuator: self.s2a.summary(),

@@ -6,7 +6,9 @@ use crate::domain::Domain;
 use crate::error::{IpcError, Result};
 use crate::payload::LAYOUT_VERSION;
 use crate::role::Role;
-use crate::services::{self, COMMAND, CONTROL_BOARD, ESTIMATE, MEASUREMENT, TELEMETRY};
+use crate::services::{
+    self, COMMAND, CONTROL_BOARD, ESTIMATE, MEASUREMENT, PROGRESS_BOARD, TELEMETRY,
+};
 use crate::spec::RunSpec;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -49,7 +51,7 @@ pub struct DomainFile {
     pub samples: u64,
     /// The node watchdog, ms.
     pub watchdog_ms: u64,
-    /// Service names: `measurement`, `estimate`, `command`, `control`, `telemetry`,
+    /// Service names: `measurement`, `estimate`, `command`, `control`, `telemetry`, `progress`,
     /// `status/<role>`, and `<service>/wake` for the three loop services.
     pub services: BTreeMap<String, String>,
     /// The run's scenario as TOML (plant parameters, references).
@@ -70,6 +72,7 @@ impl DomainFile {
         }
         services.insert("control".into(), CONTROL_BOARD.into());
         services.insert("telemetry".into(), TELEMETRY.into());
+        services.insert("progress".into(), PROGRESS_BOARD.into());
         for r in Role::ALL {
             services.insert(format!("status/{r}"), services::status_name(r));
         }

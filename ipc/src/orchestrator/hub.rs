@@ -5,11 +5,13 @@
 use crate::domain::Domain;
 use crate::error::Result;
 use crate::payload::{
-    CommandMsg, ControlMsg, EstimateMsg, MeasurementMsg, Phase, StatusMsg, TelemetryMsg,
-    LAYOUT_VERSION,
+    CommandMsg, ControlMsg, EstimateMsg, MeasurementMsg, Phase, ProgressMsg, StatusMsg,
+    TelemetryMsg, LAYOUT_VERSION,
 };
 use crate::role::Role;
-use crate::services::{self, ControlBell, Svc, COMMAND, CONTROL_BOARD, ESTIMATE, MEASUREMENT};
+use crate::services::{
+    self, ControlBell, Svc, COMMAND, CONTROL_BOARD, ESTIMATE, MEASUREMENT, PROGRESS_BOARD,
+};
 use iceoryx2::port::reader::EntryHandle;
 use iceoryx2::port::writer::EntryHandleMut;
 use iceoryx2::service::port_factory::PortFactory;
@@ -21,6 +23,7 @@ type PubSub<T> = publish_subscribe::PortFactory<Svc, T, ()>;
 pub struct Hub {
     control: EntryHandleMut<Svc, u64, ControlMsg>,
     status: Vec<EntryHandle<Svc, u64, StatusMsg>>,
+    progress: EntryHandle<Svc, u64, ProgressMsg>,
     bells: Vec<ControlBell>,
     _boards: Vec<blackboard::PortFactory<Svc, u64>>,
     _pubsub: (
@@ -49,6 +52,9 @@ impl Hub {
             status.push(services::board_reader::<StatusMsg>(&b, &name)?);
             boards.push(b);
         }
+        let progress_board = services::create_board::<ProgressMsg>(&node, PROGRESS_BOARD)?;
+        let progress = services::board_reader::<ProgressMsg>(&progress_board, PROGRESS_BOARD)?;
+        boards.push(progress_board);
         let pubsub = (
             services::pubsub::<MeasurementMsg>(&node, MEASUREMENT)?,
             services::pubsub::<EstimateMsg>(&node, ESTIMATE)?,
@@ -66,6 +72,7 @@ impl Hub {
         Ok(Self {
             control,
             status,
+            progress,
             bells,
             _boards: boards,
             _pubsub: pubsub,
@@ -83,6 +90,11 @@ impl Hub {
     /// The latest status of every role, in [`Role::ALL`] order.
     pub fn statuses(&self) -> [StatusMsg; 3] {
         Role::ALL.map(|r| self.status(r))
+    }
+
+    /// The plant's latest progress (layout 0 before it first wrote it).
+    pub fn progress(&self) -> ProgressMsg {
+        *self.progress.get()
     }
 
     /// Tell every node the run's phase, and wake them to read it.

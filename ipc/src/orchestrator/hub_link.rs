@@ -5,9 +5,9 @@
 //! nodes are stopped by signal instead of through the control board.
 
 use super::children::describe;
-use super::hub_process::{parse_statuses, HUB_ARG};
+use super::hub_process::{parse_progress, parse_statuses, HUB_ARG};
 use crate::error::{IpcError, Result};
-use crate::payload::{Phase, StatusMsg};
+use crate::payload::{Phase, ProgressMsg, StatusMsg};
 use std::io::{BufRead, BufReader, Write};
 use std::os::fd::AsRawFd;
 use std::os::unix::process::CommandExt;
@@ -109,6 +109,18 @@ impl HubLink {
             }
         }
         self.last
+    }
+
+    /// The plant's latest progress board (`None` if the hub is lost).
+    pub fn progress(&mut self) -> Option<ProgressMsg> {
+        let line = self.request("progress")?;
+        match parse_progress(&line) {
+            Some(p) => Some(p),
+            None => {
+                self.lose(format!("answered `{line}` to a progress request"));
+                None
+            }
+        }
     }
 
     /// Taps attached to the telemetry service (`None` if the hub is lost).

@@ -15,12 +15,13 @@
 //! | `phase <n>` | `ok` (control blackboard set to phase n, every node rung)      |
 //! | `status`    | `status` and 6 numbers per role: layout phase done pid cpu fifo |
 //! | `taps`      | `taps <n>`: subscribers attached to `amsim/telemetry`          |
+//! | `progress`  | `progress` and the 11 fields of the plant's `amsim/progress`   |
 //! | `cleanup`   | `ok` (iceoryx2's dead-node cleanup ran)                        |
 //! | end of input| the hub drops its ports and exits 0                            |
 
 use super::hub::Hub;
 use crate::error::{IpcError, Result};
-use crate::payload::{Phase, StatusMsg};
+use crate::payload::{Phase, ProgressMsg, StatusMsg};
 use crate::role::Role;
 use crate::spec::RunSpec;
 use std::io::{BufRead, Write};
@@ -56,6 +57,7 @@ pub fn serve(spec_path: &Path) -> Result<()> {
             },
             ["status"] => format_statuses(&hub.statuses()),
             ["taps"] => format!("taps {}", hub.taps()),
+            ["progress"] => format_progress(&hub.progress()),
             ["cleanup"] => {
                 hub.cleanup_dead_nodes();
                 "ok".to_string()
@@ -99,6 +101,46 @@ pub fn format_statuses(s: &[StatusMsg; 3]) -> String {
         ));
     }
     line
+}
+
+/// The `progress` answer.
+pub fn format_progress(p: &ProgressMsg) -> String {
+    format!(
+        "progress {} {} {} {} {} {} {} {} {} {} {}",
+        p.layout,
+        p._pad,
+        p.done,
+        p.deadline_misses,
+        p.late_commands,
+        p.latency_count,
+        p.latency_p50_ns,
+        p.latency_p99_ns,
+        p.latency_p999_ns,
+        p.latency_max_ns,
+        p.updated_ns
+    )
+}
+
+/// Parse a `progress` answer.
+pub fn parse_progress(line: &str) -> Option<ProgressMsg> {
+    let words: Vec<&str> = line.split_whitespace().collect();
+    let (&first, n) = words.split_first()?;
+    if first != "progress" || n.len() != 11 {
+        return None;
+    }
+    Some(ProgressMsg {
+        layout: n[0].parse().ok()?,
+        _pad: n[1].parse().ok()?,
+        done: n[2].parse().ok()?,
+        deadline_misses: n[3].parse().ok()?,
+        late_commands: n[4].parse().ok()?,
+        latency_count: n[5].parse().ok()?,
+        latency_p50_ns: n[6].parse().ok()?,
+        latency_p99_ns: n[7].parse().ok()?,
+        latency_p999_ns: n[8].parse().ok()?,
+        latency_max_ns: n[9].parse().ok()?,
+        updated_ns: n[10].parse().ok()?,
+    })
 }
 
 /// Parse a `status` answer.
@@ -145,6 +187,22 @@ mod tests {
         });
         assert_eq!(parse_statuses(&format_statuses(&s)), Some(s));
         assert_eq!(parse_statuses("status 1 2 3"), None);
+        let p = ProgressMsg {
+            layout: 1,
+            done: 1234,
+            deadline_misses: 5,
+            late_commands: 2,
+            latency_count: 1229,
+            latency_p50_ns: 40_000,
+            latency_p99_ns: 90_000,
+            latency_p999_ns: 120_000,
+            latency_max_ns: 500_000,
+            updated_ns: u64::MAX,
+            ..ProgressMsg::default()
+        };
+        assert_eq!(parse_progress(&format_progress(&p)), Some(p));
+        assert_eq!(parse_progress("progress 1 2"), None);
+        assert_eq!(parse_progress(&format_statuses(&s)), None);
         assert_eq!(parse_statuses("ok"), None);
         assert_eq!(
             parse_statuses("status 1 1 2 3 4 x 1 1 2 3 4 5 1 1 2 3 4 5"),

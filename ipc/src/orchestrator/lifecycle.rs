@@ -9,11 +9,14 @@ use super::collect;
 use super::domain_file::{DomainFile, DOMAIN_FILE};
 use super::hub_link::HubLink;
 use super::options::{RunOptions, POLL, STOP_GRACE};
-use super::report::{MachineStall, NodeFailure, NodeSummary, RunOutcome, RunReport};
+use super::report::{
+    MachineStall, NodeFailure, NodeSummary, RunOutcome, RunProgress, RunReport,
+};
 use crate::domain::{self, alive, Domain, DomainClaim};
 use crate::error::{IpcError, Result};
 use crate::load;
 use crate::payload::{Phase, StatusMsg, LAYOUT_VERSION};
+use crate::services::PROGRESS_EVERY;
 use crate::role::Role;
 use crate::signals;
 use crate::spec::{self, RunSpec};
@@ -326,6 +329,12 @@ impl Run {
     /// Say go and watch the nodes until the plant exits, a node fails, or SIGINT/SIGTERM.
     /// Does nothing unless the handshake completed.
     pub fn supervise(&mut self) {
+        self.supervise_with(&mut |_| {});
+    }
+
+    /// [`Run::supervise`], telling `on_progress` how far the loop is about every
+    /// [`PROGRESS_EVERY`] (for `amsim run`'s progress line).
+    pub fn supervise_with(&mut self, on_progress: &mut dyn FnMut(&RunProgress)) {
         if !self.ready || self.failure.is_some() || self.interrupted || self.stopped {
             return;
         }
@@ -333,6 +342,7 @@ impl Run {
             tracing::warn!("the hub was lost before go: {:?}", self.hub_lost);
             return;
         }
+        let mut next_progress = Instant::now();
         for n in 0u64.. {
             self.poll_exits(Stage::Running);
             if self.failure.is_some() || self.plant_ended() {
@@ -344,6 +354,11 @@ impl Run {
                 self.watch_external();
                 if self.failure.is_some() {
                     break;
+                }
+                if Instant::now() >= next_progress {
+                    next_progress = Instant::now() + PROGRESS_EVERY;
+                    let progress = self.progress();
+                    on_progress(&progress);
                 }
             }
             if signals::stop_requested() {
@@ -508,6 +523,22 @@ impl Run {
             self.hub_lost.get_or_insert_with(|| why.to_string());
         }
         self.last_statuses
+    }
+
+    /// How far the loop is: the plant's samples done (its status board), the samples planned,
+    /// and the plant's progress board (misses, latency so far) if the hub could read it.
+    pub fn progress(&mut self) -> RunProgress {
+        let planned = self.opts.scenario.intervals() + 1;
+        let board = self
+            .hub
+            .as_mut()
+            .and_then(|h| h.progress())
+            .filter(|p| p.layout == LAYOUT_VERSION);
+        RunProgress {
+            done: self.last_statuses[Role::Plant.index()].done.min(planned),
+            planned,
+            board,
+        }
     }
 
     /// Set the phase of every node through the hub; false if the hub is lost.

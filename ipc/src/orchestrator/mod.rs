@@ -29,7 +29,7 @@ pub mod report;
 use crate::error::IpcError;
 pub use lifecycle::Run;
 pub use options::{RunOptions, ServiceOptions, DEFAULT_JOIN_TIMEOUT, POLL, STOP_GRACE};
-pub use report::{NodeFailure, NodeSummary, RunOutcome, RunReport};
+pub use report::{NodeFailure, NodeSummary, RunOutcome, RunProgress, RunReport};
 
 /// Run the three nodes to the end of the scenario (or the first failure): [`Run::start`],
 /// [`Run::handshake`], [`Run::supervise`], [`Run::finish`]. Returns the rows logged and the
@@ -46,10 +46,20 @@ pub fn run_then<E>(
     opts: &RunOptions,
     save: impl FnOnce(&RunOutcome) -> std::result::Result<(), E>,
 ) -> crate::error::Result<(RunOutcome, std::result::Result<(), E>)> {
+    run_observed(opts, &mut |_| {}, save)
+}
+
+/// [`run_then`], telling `on_progress` how far the loop is while it runs
+/// ([`Run::supervise_with`]).
+pub fn run_observed<E>(
+    opts: &RunOptions,
+    on_progress: &mut dyn FnMut(&RunProgress),
+    save: impl FnOnce(&RunOutcome) -> std::result::Result<(), E>,
+) -> crate::error::Result<(RunOutcome, std::result::Result<(), E>)> {
     let go = std::panic::AssertUnwindSafe(|| {
         let mut run = Run::start(opts)?;
         run.handshake()?;
-        run.supervise();
+        run.supervise_with(on_progress);
         run.finish_then(save)
     });
     std::panic::catch_unwind(go).unwrap_or_else(|p| {

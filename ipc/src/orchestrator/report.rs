@@ -123,3 +123,14 @@ pub struct RunOutcome {
     /// The report.
     pub report: RunReport,
 }
+
+/// How far a run's loop is while it runs ([`super::Run::progress`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct RunProgress {
+    /// Samples the plant has completed.
+    pub done: u64,
+    /// Samples of a complete run (N + 1).
+    pub planned: u64,
+    /// The plant's progress board (deadline misses, latency so far), if it was read.
+    pub board: Option<crate::payload::ProgressMsg>,
+}
