@@ -207,9 +207,19 @@ fn chart(f: &mut Frame, area: Rect, title: &str, trace: &Trace, value: Style, se
         .y_axis(
             Axis::default()
                 .bounds([lo, hi])
-                .labels([format!("{lo:.2}"), format!("{hi:.2}")]),
+                .labels([label(lo, hi - lo), label(hi, hi - lo)]),
         );
     f.render_widget(chart, area);
+}
+
+/// An axis label with enough decimals to tell the ends of a range `span` wide apart.
+fn label(v: f64, span: f64) -> String {
+    let digits = if span > 0.0 && span.is_finite() {
+        (2.0 - span.log10().floor()).clamp(0.0, 6.0) as usize
+    } else {
+        2
+    };
+    format!("{v:.digits$}")
 }
 
 #[cfg(test)]
@@ -217,6 +227,13 @@ mod tests {
     use super::*;
     use amsim_controller::sample::{column_index, NUM_COLUMNS};
     use amsim_controller::Scenario;
+
+    #[test]
+    fn axis_labels_tell_the_ends_of_narrow_and_wide_ranges_apart() {
+        assert_eq!((label(0.995, 0.01), label(1.005, 0.01)), ("0.9950".into(), "1.0050".into()));
+        assert_eq!(label(-31.61, 34.5), "-31.6");
+        assert_eq!(label(2.0, 0.0), "2.00");
+    }
 
     #[test]
     fn the_text_names_the_counter_errors_misses_latency_and_nodes() {
