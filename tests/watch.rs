@@ -130,7 +130,11 @@ fn assert_clean(name: &str) {
         format!("amsim-{name}.owner"),
         format!("amsim-{name}.json"),
     ] {
-        assert!(!roots.join(&f).exists(), "{f} remains in {}", roots.display());
+        assert!(
+            !roots.join(&f).exists(),
+            "{f} remains in {}",
+            roots.display()
+        );
     }
 }
 
@@ -189,8 +193,14 @@ fn watch_in_tmux_follows_a_live_realtime_run_to_its_end() {
     });
     assert!(s.contains("watch exit 1"), "{s}");
     let joined = s.replace('\n', "");
-    assert!(joined.contains(&format!("no live run in domain `{missing}`")), "{s}");
-    assert!(joined.contains("live amsim domains:") && joined.contains(&domain), "{s}");
+    assert!(
+        joined.contains(&format!("no live run in domain `{missing}`")),
+        "{s}"
+    );
+    assert!(
+        joined.contains("live amsim domains:") && joined.contains(&domain),
+        "{s}"
+    );
 
     // The watch of the live run.
     tmux.window(
@@ -205,7 +215,12 @@ fn watch_in_tmux_follows_a_live_realtime_run_to_its_end() {
     });
     let (n1, planned) = counter(&first).unwrap();
     assert_eq!(planned, 6001, "{first}");
-    for want in ["position error", "sensor-to-actuator latency", "nodes: plant", "y (m) vs y_d"] {
+    for want in [
+        "position error",
+        "sensor-to-actuator latency",
+        "node plant: ",
+        "y (m) vs y_d",
+    ] {
         assert!(first.contains(want), "{want:?} not on the screen:\n{first}");
     }
     // The counter advances (or the run already ended).

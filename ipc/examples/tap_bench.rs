@@ -3,12 +3,16 @@
 //! subscriber polling `amsim/telemetry` every 200 µs), alternated, best and median of each,
 //! printed as a Markdown table for docs/ipc.md. The tap must see every row (checked).
 //!
-//! `cargo run --release -p amsim-ipc --example tap_bench -- [DURATION_S] [REPEATS]`
+//! `cargo run --release -p amsim-ipc --example tap_bench -- [DURATION_S] [REPEATS] [watch]`
 //! (defaults 50 and 5). Build the node binary first: `cargo build --release -p amsim-ipc`.
+//!
+//! With `watch`, the tap is shaped like `amsim watch` on a lockstep run: it drains the
+//! telemetry every 1 ms (the watch's lockstep tick) and reads the control, three status and
+//! the progress blackboards every 250 ms (its redraw period).
 
 use amsim_controller::{ControllerKind, Scenario};
 use amsim_ipc::domain::Domain;
-use amsim_ipc::payload::TelemetryMsg;
+use amsim_ipc::payload::{ControlMsg, ProgressMsg, StatusMsg, TelemetryMsg};
 use amsim_ipc::spec::{Mode, Placement, Timing};
 use amsim_ipc::{services, RunOptions, ServiceOptions};
 use iceoryx2::prelude::ServiceName;
@@ -26,8 +30,9 @@ fn node_exe() -> PathBuf {
     exe
 }
 
-/// A tap on CPU `cpu` in the domain `name`: counts rows until row `last` (or 120 s pass).
-fn tap(name: String, cpu: usize, last: u64) -> std::thread::JoinHandle<(u64, u64)> {
+/// A tap on CPU `cpu` in the domain `name`: counts rows until row `last` (or 120 s pass);
+/// `watch`: shaped like `amsim watch` (module documentation).
+fn tap(name: String, cpu: usize, last: u64, watch: bool) -> std::thread::JoinHandle<(u64, u64)> {
     std::thread::spawn(move || {
         let _ = amsim_ipc::sched::pin(Some(cpu));
         let domain = Domain::named(&name).expect("domain");
@@ -49,7 +54,33 @@ fn tap(name: String, cpu: usize, last: u64) -> std::thread::JoinHandle<(u64, u64
             std::thread::sleep(Duration::from_millis(5));
         };
         let sub = ps.subscriber_builder().create().expect("subscriber");
+        // The watch's readers: control, the three status boards and the progress board.
+        let boards: Vec<_> = if watch {
+            let mut names = vec![services::CONTROL_BOARD.to_string()];
+            names.extend(amsim_ipc::Role::ALL.map(services::status_name));
+            names.push(services::PROGRESS_BOARD.into());
+            names
+                .iter()
+                .map(|n| services::open_board(&node, n).expect("blackboard"))
+                .collect()
+        } else {
+            Vec::new()
+        };
+        let control = boards
+            .first()
+            .map(|b| services::board_reader::<ControlMsg>(b, "control").expect("reader"));
+        let status: Vec<_> = boards
+            .iter()
+            .skip(1)
+            .take(3)
+            .map(|b| services::board_reader::<StatusMsg>(b, "status").expect("reader"))
+            .collect();
+        let progress = boards
+            .get(4)
+            .map(|b| services::board_reader::<ProgressMsg>(b, "progress").expect("reader"));
         let (mut rows, mut checksum) = (0u64, 0u64);
+        let mut next_read = std::time::Instant::now();
+        let poll = Duration::from_micros(if watch { 1000 } else { 200 });
         while std::time::Instant::now() < deadline {
             let mut got_last = false;
             while let Ok(Some(s)) = sub.receive() {
@@ -60,8 +91,19 @@ fn tap(name: String, cpu: usize, last: u64) -> std::thread::JoinHandle<(u64, u64
             if got_last {
                 break;
             }
-            std::thread::sleep(Duration::from_micros(200));
+            if watch && std::time::Instant::now() >= next_read {
+                next_read += Duration::from_millis(250);
+                let c = control.as_ref().map_or(0, |c| c.get().phase);
+                let done: u64 = status.iter().map(|s| s.get().done).sum();
+                let p = progress.as_ref().map_or(0, |p| p.get().latency_p99_ns);
+                checksum = checksum.wrapping_add(u64::from(c) + done + p);
+            }
+            std::thread::sleep(poll);
         }
+        drop(progress);
+        drop(status);
+        drop(control);
+        drop(boards);
         drop(sub);
         drop(ps);
         drop(node);
@@ -73,6 +115,7 @@ fn main() {
     let args: Vec<String> = std::env::args().collect();
     let duration: f64 = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(50.0);
     let repeats: usize = args.get(2).and_then(|a| a.parse().ok()).unwrap_or(5);
+    let watch = args.get(3).is_some_and(|a| a == "watch");
     let over = [format!("simulation.duration={duration}")];
     let sc =
         Scenario::parse(amsim_controller::scenario::PAPER_TOML, "paper", &over).expect("scenario");
@@ -104,7 +147,7 @@ fn main() {
                 ..ServiceOptions::default()
             },
         };
-        let handle = tapped.then(|| tap(name, 0, samples - 1));
+        let handle = tapped.then(|| tap(name, 0, samples - 1, watch));
         let outcome = amsim_ipc::run(&opts).expect("run");
         let r = &outcome.report;
         assert!(r.failure.is_none(), "{:?}", r.failure);
@@ -135,9 +178,10 @@ fn main() {
     );
     println!("|---|---|---|");
     println!("| no tap | {best0:.0} | {med0:.0} |");
-    println!("| one tap on CPU 0 | {best1:.0} | {med1:.0} |");
+    let what = if watch { "watch-like tap" } else { "tap" };
+    println!("| one {what} on CPU 0 | {best1:.0} | {med1:.0} |");
     println!(
-        "| with tap / without | {:.3} | {:.3} |",
+        "| with {what} / without | {:.3} | {:.3} |",
         best1 / best0,
         med1 / med0
     );

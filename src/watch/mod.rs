@@ -16,6 +16,8 @@ pub mod model;
 pub mod source;
 pub mod view;
 
+use amsim_ipc::payload::{Phase, ProgressMsg, StatusMsg};
+use amsim_ipc::Role;
 use anyhow::{Context, Result};
 use clap::Args;
 use model::Model;
@@ -23,8 +25,6 @@ use source::{LiveDomain, Source};
 use std::io::IsTerminal;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
-use amsim_ipc::payload::{Phase, ProgressMsg, StatusMsg};
-use amsim_ipc::Role;
 
 /// `amsim watch`.
 #[derive(Debug, Clone, Args)]
@@ -59,7 +59,11 @@ pub fn run(cmd: &WatchCmd) -> Result<ExitCode> {
     let live = source::find(name)?;
     let sc = amsim_controller::Scenario::parse(&live.file.scenario_toml, "domain.json", &[])
         .with_context(|| format!("the scenario in {}", live.path.display()))?;
-    let mut model = Model::new(sc.reference.clone(), live.file.samples, live.file.sample_time);
+    let mut model = Model::new(
+        sc.reference.clone(),
+        live.file.samples,
+        live.file.sample_time,
+    );
     amsim_ipc::signals::install();
     let mut src = Source::open(&live)?;
     let plain = cmd.plain || !std::io::stdout().is_terminal();
@@ -115,7 +119,12 @@ struct Watch<'a> {
 }
 
 impl Watch<'_> {
-    fn status<'b>(&'b self, model: &'b Model, b: &Boards, ended: Option<&'b str>) -> view::Status<'b> {
+    fn status<'b>(
+        &'b self,
+        model: &'b Model,
+        b: &Boards,
+        ended: Option<&'b str>,
+    ) -> view::Status<'b> {
         view::Status {
             domain: &self.live.name,
             mode: &self.live.file.mode,
@@ -141,8 +150,8 @@ impl Watch<'_> {
             return Ok(b);
         }
         let plant = b.nodes[Role::Plant.index()];
-        let plant_over = matches!(Phase::from_u32(plant.phase), Phase::Done | Phase::Failed)
-            && plant.pid != 0;
+        let plant_over =
+            matches!(Phase::from_u32(plant.phase), Phase::Done | Phase::Failed) && plant.pid != 0;
         if model.complete() {
             self.ended = Some(format!("all {} samples", model.planned));
         } else if b.phase == Phase::Stopping && b.control_layout != 0 || plant_over {

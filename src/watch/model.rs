@@ -250,7 +250,9 @@ pub fn value_bounds(trace: &Trace) -> [f64; 2] {
     if lo > hi {
         return [-1.0, 1.0];
     }
-    let pad = ((hi - lo) * 0.1).max(1e-3 * hi.abs().max(lo.abs())).max(1e-6);
+    let pad = ((hi - lo) * 0.1)
+        .max(1e-3 * hi.abs().max(lo.abs()))
+        .max(1e-6);
     [lo - pad, hi + pad]
 }
 
@@ -322,7 +324,11 @@ mod tests {
         assert!(!m.push(2, &row(2e-3, 0.0, 9.0, 1.0, 0.0, 0.0)));
         assert!(m.push(10, &row(10e-3, 0.0, 1.0, 1.0, 0.0, 0.0)));
         assert_eq!((m.rows_seen, m.rows_missed), (6, 5));
-        assert_eq!(m.worst_pos.unwrap().value, w.value, "the ignored row did not count");
+        assert_eq!(
+            m.worst_pos.unwrap().value,
+            w.value,
+            "the ignored row did not count"
+        );
         // A non-finite error is the worst one.
         m.push(11, &row(11e-3, 0.0, f64::NAN, 1.0, 0.0, 0.0));
         assert!(m.worst_pos.unwrap().value.is_nan());
@@ -335,7 +341,10 @@ mod tests {
         let sc = Scenario::parse(
             amsim_controller::scenario::PAPER_TOML,
             "paper",
-            &["simulation.duration=0.01".into(), "reference.force_start=0.005".into()],
+            &[
+                "simulation.duration=0.01".into(),
+                "reference.force_start=0.005".into(),
+            ],
         )
         .unwrap();
         let mut m = Model::new(sc.reference.clone(), sc.intervals() + 1, sc.simulation.h);
@@ -347,7 +356,10 @@ mod tests {
             m.push(k, &row(t, 0.0, 1.0, 1.0, f, 0.0));
         }
         let w = m.worst_force.unwrap();
-        assert!((w.value - 1.0).abs() < 1e-12 && (w.t - 0.01).abs() < 1e-12, "{w:?}");
+        assert!(
+            (w.value - 1.0).abs() < 1e-12 && (w.t - 0.01).abs() < 1e-12,
+            "{w:?}"
+        );
         assert!(m.complete());
         assert_eq!(m.fraction(), 1.0);
     }

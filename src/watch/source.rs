@@ -7,9 +7,7 @@ use super::model::Model;
 use amsim_controller::sample::NUM_COLUMNS;
 use amsim_ipc::domain::{self, alive, Domain};
 use amsim_ipc::orchestrator::domain_file::DomainFile;
-use amsim_ipc::payload::{
-    ControlMsg, ProgressMsg, StatusMsg, TelemetryMsg, LAYOUT_VERSION,
-};
+use amsim_ipc::payload::{ControlMsg, ProgressMsg, StatusMsg, TelemetryMsg, LAYOUT_VERSION};
 use amsim_ipc::services::{self, Svc, CONTROL_BOARD, PROGRESS_BOARD, TELEMETRY};
 use amsim_ipc::Role;
 use anyhow::{anyhow, bail, Context, Result};
@@ -162,11 +160,13 @@ impl Source {
             boards.push(b);
         }
         // A run of an amsim without the progress board is still watched (without latency).
-        let progress = services::open_board(&node, PROGRESS_BOARD).ok().and_then(|b| {
-            let r = services::board_reader::<ProgressMsg>(&b, PROGRESS_BOARD).ok();
-            boards.push(b);
-            r
-        });
+        let progress = services::open_board(&node, PROGRESS_BOARD)
+            .ok()
+            .and_then(|b| {
+                let r = services::board_reader::<ProgressMsg>(&b, PROGRESS_BOARD).ok();
+                boards.push(b);
+                r
+            });
         Ok(Self {
             telemetry,
             control,

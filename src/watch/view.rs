@@ -56,7 +56,9 @@ fn num(v: f64, unit: &str) -> String {
 }
 
 fn worst(w: Option<model::Worst>, unit: &str) -> String {
-    w.map_or("-".into(), |w| format!("{} at t = {:.3} s", num(w.value, unit), w.t))
+    w.map_or("-".into(), |w| {
+        format!("{} at t = {:.3} s", num(w.value, unit), w.t)
+    })
 }
 
 /// The text of the screen, one string per line (the terminal view adds a gauge and charts).
@@ -106,27 +108,33 @@ pub fn lines(s: &Status) -> Vec<String> {
         ),
         None => "sensor-to-actuator latency: -".into(),
     });
-    let nodes: Vec<String> = Role::ALL
-        .into_iter()
-        .map(|r| {
-            let n = &s.nodes[r.index()];
-            if n.pid == 0 {
-                return format!("{r} -");
-            }
+    for r in Role::ALL {
+        let n = &s.nodes[r.index()];
+        out.push(if n.pid == 0 {
+            format!("node {r}: -")
+        } else {
             let cpu = if n.cpu >= 0 {
-                format!(" cpu {}", n.cpu)
+                format!(", cpu {}", n.cpu)
+            } else {
+                String::new()
+            };
+            let stalls = if n.stalls > 0 {
+                format!(
+                    ", {} stalls (longest {:.1} ms)",
+                    n.stalls,
+                    n.stall_longest_ns as f64 * 1e-6
+                )
             } else {
                 String::new()
             };
             format!(
-                "{r} {} {} pid {}{cpu}",
+                "node {r}: {}, {} samples done, pid {}{cpu}{stalls}",
                 phase_name(Phase::from_u32(n.phase)),
                 n.done,
                 n.pid
             )
-        })
-        .collect();
-    out.push(format!("nodes: {}", nodes.join(" | ")));
+        });
+    }
     if let Some(why) = s.ended {
         out.push(format!("run ended: {why}"));
     }
@@ -166,9 +174,30 @@ pub fn draw(f: &mut Frame, s: &Status) {
         gauge,
     );
     let [cy, cz, cf] = Layout::horizontal([Constraint::Ratio(1, 3); 3]).areas(charts);
-    chart(f, cy, "y (m) vs y_d", &m.trace_y, style(Color::Yellow), style(Color::Green));
-    chart(f, cz, "z (m) vs z_d", &m.trace_z, style(Color::Yellow), style(Color::Green));
-    chart(f, cf, "F (N) vs F_d", &m.trace_f, style(Color::Yellow), style(Color::Green));
+    chart(
+        f,
+        cy,
+        "y (m) vs y_d",
+        &m.trace_y,
+        style(Color::Yellow),
+        style(Color::Green),
+    );
+    chart(
+        f,
+        cz,
+        "z (m) vs z_d",
+        &m.trace_z,
+        style(Color::Yellow),
+        style(Color::Green),
+    );
+    chart(
+        f,
+        cf,
+        "F (N) vs F_d",
+        &m.trace_f,
+        style(Color::Yellow),
+        style(Color::Green),
+    );
     f.render_widget(
         Paragraph::new(if s.ended.is_some() {
             "the run ended"
@@ -230,7 +259,10 @@ mod tests {
 
     #[test]
     fn axis_labels_tell_the_ends_of_narrow_and_wide_ranges_apart() {
-        assert_eq!((label(0.995, 0.01), label(1.005, 0.01)), ("0.9950".into(), "1.0050".into()));
+        assert_eq!(
+            (label(0.995, 0.01), label(1.005, 0.01)),
+            ("0.9950".into(), "1.0050".into())
+        );
         assert_eq!(label(-31.61, 34.5), "-31.6");
         assert_eq!(label(2.0, 0.0), "2.00");
     }
@@ -283,7 +315,7 @@ mod tests {
             "force error |F - F_d|: now - (position mode), worst -",
             "deadline misses: 3 (1 late commands)",
             "p50 40.0 µs, p99 95.0 µs, p99.9 99.0 µs, max 120.0 µs",
-            "nodes: plant running 501 pid 42 cpu 1 | observer - | controller -",
+            "node plant: running, 501 samples done, pid 42, cpu 1\nnode observer: -\nnode controller: -",
             "run ended: all 50001 samples",
         ] {
             assert!(text.contains(want), "missing {want:?} in\n{text}");

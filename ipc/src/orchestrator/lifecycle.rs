@@ -9,15 +9,13 @@ use super::collect;
 use super::domain_file::{DomainFile, DOMAIN_FILE};
 use super::hub_link::HubLink;
 use super::options::{RunOptions, POLL, STOP_GRACE};
-use super::report::{
-    MachineStall, NodeFailure, NodeSummary, RunOutcome, RunProgress, RunReport,
-};
+use super::report::{MachineStall, NodeFailure, NodeSummary, RunOutcome, RunProgress, RunReport};
 use crate::domain::{self, alive, Domain, DomainClaim};
 use crate::error::{IpcError, Result};
 use crate::load;
 use crate::payload::{Phase, StatusMsg, LAYOUT_VERSION};
-use crate::services::PROGRESS_EVERY;
 use crate::role::Role;
+use crate::services::PROGRESS_EVERY;
 use crate::signals;
 use crate::spec::{self, RunSpec};
 use std::path::PathBuf;
