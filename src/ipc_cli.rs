@@ -295,9 +295,6 @@ pub fn run(cmd: &RunCmd) -> Result<ExitCode> {
     let mut bar: Option<indicatif::ProgressBar> = None;
     let show = crate::progress::wanted(cmd.quiet);
     let mut on_progress = |p: &amsim_ipc::orchestrator::RunProgress| {
-        if !show {
-            return;
-        }
         let b = bar.get_or_insert_with(|| {
             crate::progress::bar(
                 p.planned,
@@ -311,7 +308,9 @@ pub fn run(cmd: &RunCmd) -> Result<ExitCode> {
         b.set_position(p.done);
         b.set_message(progress_message(mode, p));
     };
-    let result = amsim_ipc::orchestrator::run_observed(&opts, &mut on_progress, |outcome| {
+    let observer: Option<&mut dyn FnMut(&amsim_ipc::orchestrator::RunProgress)> =
+        if show { Some(&mut on_progress) } else { None };
+    let result = amsim_ipc::orchestrator::run_observed(&opts, observer, |outcome| {
         crate::csv::write_file(&csv_path, &outcome.rows)
             .with_context(|| format!("writing {}", csv_path.display()))?;
         write_json(&json_path, &outcome.report)

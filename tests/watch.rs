@@ -264,3 +264,48 @@ fn a_run_whose_stderr_is_a_pipe_prints_no_progress_line() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!err.contains("eta") && !err.contains('\r'), "{err}");
 }
+
+#[test]
+fn a_plain_watch_of_a_lockstep_run_that_waits_for_it_sees_every_row() {
+    let dir = common::temp_dir("watch", "plain");
+    let domain = format!("watchplain{}", std::process::id());
+    let run = Command::new(AMSIM)
+        .args(["run", "--domain", &domain, "--wait-for-taps", "1"])
+        .args(["--set", "simulation.duration=2", "-o"])
+        .arg(dir.join("out"))
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // The watch refuses a domain that is not live yet: wait until the run lists it.
+    let start = Instant::now();
+    while !listing().contains(&domain) {
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "{domain} never listed"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    // stdout is a pipe: plain lines, then the summary.
+    let w = Command::new(AMSIM)
+        .args(["watch", "--domain", &domain])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&w.stdout);
+    assert!(
+        w.status.success(),
+        "{text}{}",
+        String::from_utf8_lossy(&w.stderr)
+    );
+    // In lockstep the plant waits for a reader that keeps up: the watch saw every row.
+    assert!(text.contains("run ended: all 2001 samples"), "{text}");
+    assert!(text.contains("sample 2001 / 2001 (100.0 %)"), "{text}");
+    assert!(text.contains("rows this watch missed: 0"), "{text}");
+    assert!(
+        !text.contains('\u{1b}'),
+        "no terminal escapes in a pipe: {text}"
+    );
+    let o = run.wait_with_output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_clean(&domain);
+}

@@ -53,8 +53,8 @@ fn tap(name: String, cpu: usize, last: u64, watch: bool) -> std::thread::JoinHan
             }
             std::thread::sleep(Duration::from_millis(5));
         };
-        let sub = ps.subscriber_builder().create().expect("subscriber");
-        // The watch's readers: control, the three status boards and the progress board.
+        // The watch's readers: control, the three status boards and the progress board — opened
+        // before the subscriber, whose arrival starts the run (`--wait-for-taps`).
         let boards: Vec<_> = if watch {
             let mut names = vec![services::CONTROL_BOARD.to_string()];
             names.extend(amsim_ipc::Role::ALL.map(services::status_name));
@@ -78,6 +78,7 @@ fn tap(name: String, cpu: usize, last: u64, watch: bool) -> std::thread::JoinHan
         let progress = boards
             .get(4)
             .map(|b| services::board_reader::<ProgressMsg>(b, "progress").expect("reader"));
+        let sub = ps.subscriber_builder().create().expect("subscriber");
         let (mut rows, mut checksum) = (0u64, 0u64);
         let mut next_read = std::time::Instant::now();
         let poll = Duration::from_micros(if watch { 1000 } else { 200 });

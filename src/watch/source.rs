@@ -134,20 +134,8 @@ impl Source {
         let domain = Domain::named(&live.name)?;
         let config = domain.config()?;
         let node = services::create_node(&format!("watch{}", std::process::id()), &config)?;
-        let svc = ServiceName::new(TELEMETRY).map_err(|e| anyhow!("{e:?}"))?;
-        let ps = node
-            .service_builder(&svc)
-            .publish_subscribe::<TelemetryMsg>()
-            .open()
-            .map_err(|e| anyhow!("opening {TELEMETRY} in domain `{}`: {e:?}", live.name))?;
-        let telemetry = ps.subscriber_builder().create().map_err(|e| {
-            anyhow!(
-                "subscribing to {TELEMETRY} in domain `{}`: {e:?} (at most {} subscribers \
-                 at once)",
-                live.name,
-                services::TELEMETRY_MAX_SUBSCRIBERS
-            )
-        })?;
+        // The boards first: the subscriber's arrival may start the run (`--wait-for-taps`), and
+        // from then on a lockstep plant waits for a reader whose buffer is full.
         let mut boards = Vec::new();
         let control_board = services::open_board(&node, CONTROL_BOARD)?;
         let control = services::board_reader::<ControlMsg>(&control_board, CONTROL_BOARD)?;
@@ -167,6 +155,20 @@ impl Source {
                 boards.push(b);
                 r
             });
+        let svc = ServiceName::new(TELEMETRY).map_err(|e| anyhow!("{e:?}"))?;
+        let ps = node
+            .service_builder(&svc)
+            .publish_subscribe::<TelemetryMsg>()
+            .open()
+            .map_err(|e| anyhow!("opening {TELEMETRY} in domain `{}`: {e:?}", live.name))?;
+        let telemetry = ps.subscriber_builder().create().map_err(|e| {
+            anyhow!(
+                "subscribing to {TELEMETRY} in domain `{}`: {e:?} (at most {} subscribers \
+                 at once)",
+                live.name,
+                services::TELEMETRY_MAX_SUBSCRIBERS
+            )
+        })?;
         Ok(Self {
             telemetry,
             control,

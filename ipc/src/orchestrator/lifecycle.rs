@@ -327,12 +327,12 @@ impl Run {
     /// Say go and watch the nodes until the plant exits, a node fails, or SIGINT/SIGTERM.
     /// Does nothing unless the handshake completed.
     pub fn supervise(&mut self) {
-        self.supervise_with(&mut |_| {});
+        self.supervise_with(None);
     }
 
-    /// [`Run::supervise`], telling `on_progress` how far the loop is about every
+    /// [`Run::supervise`], telling `on_progress` (if any) how far the loop is about every
     /// [`PROGRESS_EVERY`] (for `amsim run`'s progress line).
-    pub fn supervise_with(&mut self, on_progress: &mut dyn FnMut(&RunProgress)) {
+    pub fn supervise_with(&mut self, mut on_progress: Option<&mut dyn FnMut(&RunProgress)>) {
         if !self.ready || self.failure.is_some() || self.interrupted || self.stopped {
             return;
         }
@@ -353,10 +353,12 @@ impl Run {
                 if self.failure.is_some() {
                     break;
                 }
-                if Instant::now() >= next_progress {
-                    next_progress = Instant::now() + PROGRESS_EVERY;
-                    let progress = self.progress();
-                    on_progress(&progress);
+                if let Some(report) = on_progress.as_mut() {
+                    if Instant::now() >= next_progress {
+                        next_progress = Instant::now() + PROGRESS_EVERY;
+                        let progress = self.progress();
+                        report(&progress);
+                    }
                 }
             }
             if signals::stop_requested() {

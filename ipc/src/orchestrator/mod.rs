@@ -46,14 +46,14 @@ pub fn run_then<E>(
     opts: &RunOptions,
     save: impl FnOnce(&RunOutcome) -> std::result::Result<(), E>,
 ) -> crate::error::Result<(RunOutcome, std::result::Result<(), E>)> {
-    run_observed(opts, &mut |_| {}, save)
+    run_observed(opts, None, save)
 }
 
-/// [`run_then`], telling `on_progress` how far the loop is while it runs
+/// [`run_then`], telling `on_progress` (if any) how far the loop is while it runs
 /// ([`Run::supervise_with`]).
 pub fn run_observed<E>(
     opts: &RunOptions,
-    on_progress: &mut dyn FnMut(&RunProgress),
+    on_progress: Option<&mut dyn FnMut(&RunProgress)>,
     save: impl FnOnce(&RunOutcome) -> std::result::Result<(), E>,
 ) -> crate::error::Result<(RunOutcome, std::result::Result<(), E>)> {
     let go = std::panic::AssertUnwindSafe(|| {
