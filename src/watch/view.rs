@@ -244,7 +244,7 @@ fn chart(f: &mut Frame, area: Rect, title: &str, trace: &Trace, value: Style, se
 /// An axis label with enough decimals to tell the ends of a range `span` wide apart.
 fn label(v: f64, span: f64) -> String {
     let digits = if span > 0.0 && span.is_finite() {
-        (2.0 - span.log10().floor()).clamp(0.0, 6.0) as usize
+        (2.0 - amsim_plant::maths::log10(span).floor()).clamp(0.0, 6.0) as usize
     } else {
         2
     };
