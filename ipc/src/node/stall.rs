@@ -84,7 +84,11 @@ pub fn common_stall(longest: &[(u64, u64)]) -> Option<u64> {
     if longest.is_empty() || longest.iter().any(|&(len, _)| len == 0) {
         return None;
     }
-    let start = longest.iter().map(|&(len, end)| end - len).max()?;
+    // Saturating: the boards of a run whose shared memory was damaged may hold garbage.
+    let start = longest
+        .iter()
+        .map(|&(len, end)| end.saturating_sub(len))
+        .max()?;
     let end = longest.iter().map(|&(_, end)| end).min()?;
     let overlap = end.checked_sub(start)?;
     (overlap >= STALL_MIN_NS).then_some(overlap)
@@ -142,5 +146,12 @@ mod tests {
             common_stall(&[(100 * MS, 1_000 * MS), (100 * MS, 2_000 * MS)]),
             None
         );
+    }
+
+    #[test]
+    fn garbage_from_damaged_boards_is_no_common_stall_and_no_panic() {
+        // A stall longer than its end time (corrupted shared memory) must not overflow.
+        assert_eq!(common_stall(&[(u64::MAX, 5), (10, 20)]), None);
+        assert_eq!(common_stall(&[(u64::MAX, u64::MAX), (1, 2)]), None);
     }
 }
