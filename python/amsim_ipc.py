@@ -42,6 +42,7 @@ ESTIMATE = "amsim/estimate"
 COMMAND = "amsim/command"
 CONTROL = "amsim/control"
 TELEMETRY = "amsim/telemetry"
+PROGRESS = "amsim/progress"
 ROLES = ("plant", "observer", "controller")
 
 #: Event ids on a wake service.
@@ -200,6 +201,29 @@ class TelemetryMsg(ctypes.Structure):
         return "amsim::TelemetryMsg"
 
 
+class ProgressMsg(ctypes.Structure):
+    """Plant -> anyone (blackboard `amsim/progress`): counters and latency so far (ns),
+    refreshed at most every 100 ms; layout 0 if the plant never wrote it."""
+
+    _fields_ = [
+        ("layout", c_uint32),
+        ("_pad", c_uint32),
+        ("done", c_uint64),
+        ("deadline_misses", c_uint64),
+        ("late_commands", c_uint64),
+        ("latency_count", c_uint64),
+        ("latency_p50_ns", c_uint64),
+        ("latency_p99_ns", c_uint64),
+        ("latency_p999_ns", c_uint64),
+        ("latency_max_ns", c_uint64),
+        ("updated_ns", c_uint64),
+    ]
+
+    @staticmethod
+    def type_name():
+        return "amsim::ProgressMsg"
+
+
 #: Every payload type, by type name.
 PAYLOADS = {
     t.type_name(): t
@@ -211,6 +235,7 @@ PAYLOADS = {
         ControlMsg,
         StatusMsg,
         TelemetryMsg,
+        ProgressMsg,
     )
 }
 

@@ -30,6 +30,7 @@ extern "C" {
 #define AMSIM_SERVICE_COMMAND "amsim/command"
 #define AMSIM_SERVICE_CONTROL "amsim/control"
 #define AMSIM_SERVICE_TELEMETRY "amsim/telemetry"
+#define AMSIM_SERVICE_PROGRESS "amsim/progress"
 #define AMSIM_SERVICE_STATUS_PLANT "amsim/status/plant"
 #define AMSIM_SERVICE_STATUS_OBSERVER "amsim/status/observer"
 #define AMSIM_SERVICE_STATUS_CONTROLLER "amsim/status/controller"
@@ -133,6 +134,22 @@ typedef struct amsim_telemetry_msg {
     double row[AMSIM_NUM_COLUMNS]; /* in CSV column order */
 } amsim_telemetry_msg;
 
+/* Plant -> anyone (blackboard amsim/progress, key 0): counters and latency so far, refreshed at
+ * most every 100 ms; layout 0 if the plant never wrote it. "amsim::ProgressMsg". */
+typedef struct amsim_progress_msg {
+    uint32_t layout;
+    uint32_t _pad;
+    uint64_t done;            /* rows logged */
+    uint64_t deadline_misses; /* realtime */
+    uint64_t late_commands;   /* realtime */
+    uint64_t latency_count;   /* sensor-to-actuator latencies recorded */
+    uint64_t latency_p50_ns;
+    uint64_t latency_p99_ns;
+    uint64_t latency_p999_ns;
+    uint64_t latency_max_ns;
+    uint64_t updated_ns; /* CLOCK_MONOTONIC ns of the write */
+} amsim_progress_msg;
+
 /* The iceoryx2 type names (as given to the service builder). */
 #define AMSIM_TYPE_WIRE_COMMAND "amsim::WireCommand"
 #define AMSIM_TYPE_MEASUREMENT "amsim::MeasurementMsg"
@@ -141,6 +158,7 @@ typedef struct amsim_telemetry_msg {
 #define AMSIM_TYPE_CONTROL "amsim::ControlMsg"
 #define AMSIM_TYPE_STATUS "amsim::StatusMsg"
 #define AMSIM_TYPE_TELEMETRY "amsim::TelemetryMsg"
+#define AMSIM_TYPE_PROGRESS "amsim::ProgressMsg"
 
 #ifdef __cplusplus
 }

@@ -117,6 +117,24 @@ fn rust_layouts() -> Vec<Layout> {
             "TelemetryMsg",
             [layout, columns, k, row]
         ),
+        layout!(
+            ProgressMsg,
+            "amsim_progress_msg",
+            "ProgressMsg",
+            [
+                layout,
+                _pad,
+                done,
+                deadline_misses,
+                late_commands,
+                latency_count,
+                latency_p50_ns,
+                latency_p99_ns,
+                latency_p999_ns,
+                latency_max_ns,
+                updated_ns
+            ]
+        ),
     ]
 }
 
@@ -149,6 +167,7 @@ fn constants() -> Vec<(String, String)> {
         ("COMMAND".into(), services::COMMAND.into()),
         ("CONTROL".into(), services::CONTROL_BOARD.into()),
         ("TELEMETRY".into(), services::TELEMETRY.into()),
+        ("PROGRESS".into(), services::PROGRESS_BOARD.into()),
         ("EVENT_DATA".into(), services::DATA.as_value().to_string()),
         (
             "EVENT_CONTROL".into(),
@@ -233,6 +252,7 @@ fn c_probe() -> String {
             "amsim_command_msg" => "AMSIM_TYPE_COMMAND",
             "amsim_control_msg" => "AMSIM_TYPE_CONTROL",
             "amsim_status_msg" => "AMSIM_TYPE_STATUS",
+            "amsim_progress_msg" => "AMSIM_TYPE_PROGRESS",
             _ => "AMSIM_TYPE_TELEMETRY",
         };
         // Report under the header's own type-name macro: a wrong name shows as a missing key.
@@ -257,6 +277,7 @@ fn c_probe() -> String {
         ("COMMAND", "%s\", AMSIM_SERVICE_COMMAND"),
         ("CONTROL", "%s\", AMSIM_SERVICE_CONTROL"),
         ("TELEMETRY", "%s\", AMSIM_SERVICE_TELEMETRY"),
+        ("PROGRESS", "%s\", AMSIM_SERVICE_PROGRESS"),
         ("EVENT_DATA", "%u\", AMSIM_EVENT_DATA"),
         ("EVENT_CONTROL", "%u\", AMSIM_EVENT_CONTROL"),
         ("BLACKBOARD_KEY", "%u\", AMSIM_BLACKBOARD_KEY"),
@@ -337,7 +358,7 @@ for c in classes:
     for f in c._fields_:
         print(f"{n}.{f[0]}\t{getattr(c, f[0]).offset}")
 for k in ["LAYOUT_VERSION", "NUM_COLUMNS", "ICEORYX2_VERSION", "MEASUREMENT", "ESTIMATE", "COMMAND",
-          "CONTROL", "TELEMETRY", "EVENT_DATA", "EVENT_CONTROL", "BLACKBOARD_KEY", "PHASE_STARTING",
+          "CONTROL", "TELEMETRY", "PROGRESS", "EVENT_DATA", "EVENT_CONTROL", "BLACKBOARD_KEY", "PHASE_STARTING",
           "PHASE_READY", "PHASE_RUNNING", "PHASE_STOPPING", "PHASE_DONE", "PHASE_FAILED"]:
     print(f"{k}\t{getattr(a, k)}")
 for r in a.ROLES:
