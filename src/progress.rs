@@ -69,7 +69,8 @@ impl StudyProgress {
         let start = Instant::now();
         let mut bar: Option<ProgressBar> = None;
         while !self.done.load(Ordering::Acquire) {
-            std::thread::sleep(Duration::from_millis(100));
+            // Short sleeps: the study's end is noticed within 20 ms.
+            std::thread::sleep(Duration::from_millis(20));
             if bar.is_none() && start.elapsed() >= Self::AFTER {
                 let b = self::bar(
                     total,

@@ -31,6 +31,7 @@ impl Tmux {
             "tmux is needed (Debian package tmux; scripts/test.sh installs it)"
         );
         let t = Self { socket };
+        let command = in_sh(first_window);
         t.tmux(&[
             "new-session",
             "-d",
@@ -42,14 +43,15 @@ impl Tmux {
             "t",
             "-n",
             "w0",
-            first_window,
+            &command,
         ]);
         t
     }
 
     fn tmux(&self, args: &[&str]) -> String {
+        // No user configuration (-f /dev/null): the screens are tmux's defaults.
         let o = Command::new("tmux")
-            .arg("-L")
+            .args(["-f", "/dev/null", "-L"])
             .arg(&self.socket)
             .args(args)
             .env_remove("TMUX")
@@ -64,7 +66,7 @@ impl Tmux {
     }
 
     fn window(&self, name: &str, command: &str) {
-        self.tmux(&["new-window", "-d", "-t", "t:", "-n", name, command]);
+        self.tmux(&["new-window", "-d", "-t", "t:", "-n", name, &in_sh(command)]);
     }
 
     fn screen(&self, window: &str) -> String {
@@ -104,6 +106,11 @@ fn counter(screen: &str) -> Option<(u64, u64)> {
     let (n, rest) = rest.split_once(" / ")?;
     let m: String = rest.chars().take_while(char::is_ascii_digit).collect();
     Some((n.trim().parse().ok()?, m.parse().ok()?))
+}
+
+/// `command` run by `sh` (whatever the user's shell, which tmux would use).
+fn in_sh(command: &str) -> String {
+    sh(&["sh", "-c", command])
 }
 
 /// A shell command line quoting `args`.
