@@ -16,11 +16,7 @@ pub fn wanted(quiet: bool) -> bool {
 /// colour `.cyan/blue` is added unless `NO_COLOR` is set), drawn on stderr if `show`, else
 /// hidden.
 pub fn bar(len: u64, template: &str, show: bool) -> ProgressBar {
-    let template = if crate::watch::colour() {
-        template.replace("{bar}", "{bar:30.cyan/blue}")
-    } else {
-        template.replace("{bar}", "{bar:30}")
-    };
+    let template = styled(template, crate::watch::colour());
     let style = ProgressStyle::with_template(&template)
         .unwrap_or_else(|_| ProgressStyle::default_bar())
         .progress_chars("=> ");
@@ -30,6 +26,15 @@ pub fn bar(len: u64, template: &str, show: bool) -> ProgressBar {
         ProgressDrawTarget::hidden()
     };
     ProgressBar::with_draw_target(Some(len), target).with_style(style)
+}
+
+/// `template` with its `{bar}` 30 wide, in colour (cyan on blue) if `colour`.
+pub fn styled(template: &str, colour: bool) -> String {
+    if colour {
+        template.replace("{bar}", "{bar:30.cyan/blue}")
+    } else {
+        template.replace("{bar}", "{bar:30}")
+    }
 }
 
 /// Rows of an in-process study counted by its loops, shown as a bar once the study has run
@@ -93,6 +98,15 @@ impl StudyProgress {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn no_color_leaves_the_bar_without_colour() {
+        assert_eq!(styled("[{bar}] {pos}", true), "[{bar:30.cyan/blue}] {pos}");
+        assert_eq!(styled("[{bar}] {pos}", false), "[{bar:30}] {pos}");
+        for colour in [true, false] {
+            assert!(ProgressStyle::with_template(&styled("[{bar}] {pos}", colour)).is_ok());
+        }
+    }
 
     #[test]
     fn a_hidden_bar_counts_and_a_short_study_shows_nothing() {

@@ -6,7 +6,8 @@
 //! Asserted: the run's progress line shows on its terminal (samples, misses, p99); the watch's
 //! sample counter advances; its last screen says the run ended with every sample; it exits 0;
 //! a watch of a domain that does not exist exits 1 listing the live one; `amsim watch` without
-//! a domain lists it; a run whose stderr is a pipe prints no progress line. No timing asserts:
+//! a domain lists it; a `--quiet` run on a terminal and a run whose stderr is a pipe print no
+//! progress line. No timing asserts:
 //! every wait is a bounded poll for a condition. tmux is a Debian package that
 //! scripts/test.sh installs.
 
@@ -245,6 +246,37 @@ fn watch_in_tmux_follows_a_live_realtime_run_to_its_end() {
             run_screen.contains("realtime run [") && run_screen.contains("deadline misses"),
             "{run_screen}"
         );
+    }
+
+    // A quiet run on a terminal draws no progress line, from start to end.
+    let quiet = sh(&[
+        AMSIM,
+        "run",
+        "--quiet",
+        "--mode",
+        "realtime",
+        "--set",
+        "simulation.duration=2",
+        "-o",
+        dir.join("quiet").to_str().unwrap(),
+    ]);
+    tmux.window("wq", &format!("{quiet}; echo \"quiet exit $?\"; sleep 600"));
+    let start = Instant::now();
+    loop {
+        let s = tmux.screen("wq");
+        assert!(!s.contains("samples, ") && !s.contains("eta"), "{s}");
+        if s.contains("quiet exit") {
+            assert!(
+                s.contains("quiet exit 0") && s.contains("2001 of 2001 samples"),
+                "{s}"
+            );
+            break;
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(300),
+            "the quiet run never ended:\n{s}"
+        );
+        std::thread::sleep(Duration::from_millis(100));
     }
 
     // The watch's last screen: the run ended with every sample; the watch exited 0.
