@@ -151,4 +151,11 @@ mod tests {
         // A garbled board (a stall longer than the clock reading at its end): none, no panic.
         assert_eq!(common_stall(&[(u64::MAX, 5), (100 * MS, 2_000 * MS)]), None);
     }
+
+    #[test]
+    fn garbage_from_damaged_boards_is_no_common_stall_and_no_panic() {
+        // A stall longer than its end time (corrupted shared memory) must not overflow.
+        assert_eq!(common_stall(&[(u64::MAX, 5), (10, 20)]), None);
+        assert_eq!(common_stall(&[(u64::MAX, u64::MAX), (1, 2)]), None);
+    }
 }

@@ -9,12 +9,13 @@ use super::collect;
 use super::domain_file::{DomainFile, DOMAIN_FILE};
 use super::hub_link::HubLink;
 use super::options::{RunOptions, POLL, STOP_GRACE};
-use super::report::{MachineStall, NodeFailure, NodeSummary, RunOutcome, RunReport};
+use super::report::{MachineStall, NodeFailure, NodeSummary, RunOutcome, RunProgress, RunReport};
 use crate::domain::{self, alive, Domain, DomainClaim};
 use crate::error::{IpcError, Result};
 use crate::load;
 use crate::payload::{Phase, StatusMsg, LAYOUT_VERSION};
 use crate::role::Role;
+use crate::services::PROGRESS_EVERY;
 use crate::signals;
 use crate::spec::{self, RunSpec};
 use std::path::PathBuf;
@@ -332,6 +333,12 @@ impl Run {
     /// Say go and watch the nodes until the plant exits, a node fails, or SIGINT/SIGTERM.
     /// Does nothing unless the handshake completed.
     pub fn supervise(&mut self) {
+        self.supervise_with(None);
+    }
+
+    /// [`Run::supervise`], telling `on_progress` (if any) how far the loop is about every
+    /// [`PROGRESS_EVERY`] (for `amsim run`'s progress line).
+    pub fn supervise_with(&mut self, mut on_progress: Option<&mut dyn FnMut(&RunProgress)>) {
         if !self.ready || self.failure.is_some() || self.interrupted || self.stopped {
             return;
         }
@@ -339,6 +346,7 @@ impl Run {
             tracing::warn!("the hub was lost before go: {:?}", self.hub_lost);
             return;
         }
+        let mut next_progress = Instant::now();
         for n in 0u64.. {
             self.poll_exits(Stage::Running);
             if self.failure.is_some() || self.plant_ended() {
@@ -350,6 +358,13 @@ impl Run {
                 self.watch_external();
                 if self.failure.is_some() {
                     break;
+                }
+                if let Some(report) = on_progress.as_mut() {
+                    if Instant::now() >= next_progress {
+                        next_progress = Instant::now() + PROGRESS_EVERY;
+                        let progress = self.progress();
+                        report(&progress);
+                    }
                 }
             }
             if signals::stop_requested() {
@@ -516,6 +531,22 @@ impl Run {
             self.hub_lost.get_or_insert_with(|| why.to_string());
         }
         self.last_statuses
+    }
+
+    /// How far the loop is: the plant's samples done (its status board), the samples planned,
+    /// and the plant's progress board (misses, latency so far) if the hub could read it.
+    pub fn progress(&mut self) -> RunProgress {
+        let planned = self.opts.scenario.intervals() + 1;
+        let board = self
+            .hub
+            .as_mut()
+            .and_then(|h| h.progress())
+            .filter(|p| p.layout == LAYOUT_VERSION);
+        RunProgress {
+            done: self.last_statuses[Role::Plant.index()].done.min(planned),
+            planned,
+            board,
+        }
     }
 
     /// Set the phase of every node through the hub; false if the hub is lost.
