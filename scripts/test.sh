@@ -8,9 +8,10 @@ cd "$(dirname "$0")/.."
 say() { printf '\n==> %s\n' "$*"; }
 
 # System packages: libclang for the `fmi` crate's bindgen (test-only dependency); GNU parallel,
-# the local stand-in engine of the sweep's cluster recipe (tests/cluster.rs).
+# the local stand-in engine of the sweep's cluster recipe (tests/cluster.rs); libtbb12, which
+# the ecospy wheel's libecos links against (fmu/models/tests/py/ecospy_closed_loop.py).
 missing=()
-for pkg in libclang-dev parallel; do
+for pkg in libclang-dev parallel libtbb12; do
   dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" || missing+=("$pkg")
 done
 if [ ${#missing[@]} -gt 0 ]; then

@@ -1,5 +1,5 @@
 //! Writing one `.fmu`: `modelDescription.xml` and `documentation/index.html` generated from the
-//! model's variable table, the shared library as `binaries/<platform>/<modelIdentifier>.<ext>`,
+//! model's variable table, the `model.png` icon, the shared library as `binaries/<platform>/<modelIdentifier>.<ext>`,
 //! all in sorted order with fixed timestamps and permissions (byte-for-byte reproducible); and
 //! merging the archives of one model built on several platforms into one.
 
@@ -28,6 +28,7 @@ pub fn model_entries(model: &FmuModel) -> Vec<Entry> {
             model.documentation().into_bytes(),
             0o644,
         ),
+        ("model.png".into(), model.icon.to_vec(), 0o644),
     ]
 }
 
@@ -205,8 +206,16 @@ mod tests {
                 "binaries/linux64/amsim_controller.so",
                 "documentation/",
                 "documentation/index.html",
+                "model.png",
                 "modelDescription.xml"
             ]
+        );
+        let icon = std::io::Read::bytes(z.by_name("model.png").unwrap())
+            .collect::<Result<Vec<u8>, _>>()
+            .unwrap();
+        assert!(
+            icon.starts_with(b"\x89PNG\r\n\x1a\n"),
+            "model.png is not a PNG"
         );
         for i in 0..z.len() {
             let f = z.by_index(i).unwrap();
@@ -251,6 +260,7 @@ mod tests {
                 "binaries/linux64/amsim_controller.so",
                 "binaries/win64/amsim_controller.dll",
                 "documentation/index.html",
+                "model.png",
                 "modelDescription.xml"
             ]
         );

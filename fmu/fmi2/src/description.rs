@@ -69,21 +69,71 @@ pub fn generation_date_time(source_date_epoch: Option<&str>) -> Option<String> {
     ))
 }
 
-/// The complete `modelDescription.xml` of model `M`.
+/// The complete `modelDescription.xml` of model `M`, dated from `SOURCE_DATE_EPOCH` if set.
 pub fn model_description<M: Model>() -> String {
+    model_description_at::<M>(std::env::var("SOURCE_DATE_EPOCH").ok().as_deref())
+}
+
+/// 1-based `ModelVariables` indices of the knowns an initial unknown depends on: every
+/// parameter (`initial="exact"`: a conservative superset, the model's outputs at
+/// initialization are computed from its configuration) and the inputs it depends on directly.
+pub fn initial_dependency_indices<M: Model>(var: &Variable<M>) -> Vec<usize> {
+    let mut deps: Vec<usize> = M::variables()
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| v.causality == Causality::Parameter)
+        .map(|(i, _)| i + 1)
+        .chain(dependency_indices(var))
+        .collect();
+    deps.sort_unstable();
+    deps
+}
+
+fn index_list(deps: &[usize]) -> String {
+    deps.iter()
+        .map(|d| d.to_string())
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// The `min`/`max` attributes of variable `vr` (whole numbers for an Integer).
+fn bounds_attributes<M: Model>(vr: usize, v: &Variable<M>) -> String {
+    let b = M::bounds(vr);
+    let text = |x: f64| match v.access {
+        Access::Integer { .. } => format!("{}", x as i64),
+        _ => format_real(x),
+    };
+    let mut out = String::new();
+    if matches!(v.access, Access::Real { .. } | Access::Integer { .. }) {
+        if let Some(m) = b.min {
+            let _ = write!(out, r#" min="{}""#, text(m));
+        }
+        if let Some(m) = b.max {
+            let _ = write!(out, r#" max="{}""#, text(m));
+        }
+    }
+    out
+}
+
+/// The complete `modelDescription.xml` of model `M`; `generationDateAndTime` from
+/// `source_date_epoch` (seconds since 1970, the reproducible-builds convention), left out
+/// without one, so the same sources give the same bytes.
+pub fn model_description_at<M: Model>(source_date_epoch: Option<&str>) -> String {
     let info = M::INFO;
     let mut x = String::new();
     let _ = writeln!(x, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
     let _ = writeln!(
         x,
-        r#"<fmiModelDescription fmiVersion="2.0" modelName="{}" guid="{}" description="{}" version="{}" license="{}" generationTool="amsim {}"{} variableNamingConvention="flat" numberOfEventIndicators="0">"#,
+        r#"<fmiModelDescription fmiVersion="2.0" modelName="{}" guid="{}" description="{}" author="{}" version="{}" copyright="{}" license="{}" generationTool="amsim {}"{} variableNamingConvention="structured" numberOfEventIndicators="0">"#,
         escape(info.model_name),
         escape(info.guid),
         escape(info.description),
+        escape(info.author),
         escape(info.version),
-        escape(env!("CARGO_PKG_LICENSE")),
+        escape(info.copyright),
+        escape(info.license),
         escape(info.version),
-        generation_date_time(std::env::var("SOURCE_DATE_EPOCH").ok().as_deref())
+        generation_date_time(source_date_epoch)
             .map(|d| format!(r#" generationDateAndTime="{d}""#))
             .unwrap_or_default()
     );
@@ -149,6 +199,7 @@ pub fn model_description<M: Model>() -> String {
         if let Access::Real { unit: Some(u), .. } = v.access {
             let _ = write!(x, r#" unit="{}""#, escape(u));
         }
+        x.push_str(&bounds_attributes::<M>(vr, v));
         if v.has_start() {
             let _ = write!(x, r#" start="{}""#, escape(&v.start_text()));
         }
@@ -162,12 +213,7 @@ pub fn model_description<M: Model>() -> String {
         .map(|(i, _)| i)
         .collect();
     for &i in &outputs {
-        let deps = dependency_indices(&M::variables()[i]);
-        let list = deps
-            .iter()
-            .map(|d| d.to_string())
-            .collect::<Vec<_>>()
-            .join(" ");
+        let list = index_list(&dependency_indices(&M::variables()[i]));
         let _ = writeln!(
             x,
             r#"      <Unknown index="{}" dependencies="{list}"/>"#,
@@ -176,7 +222,12 @@ pub fn model_description<M: Model>() -> String {
     }
     x.push_str("    </Outputs>\n    <InitialUnknowns>\n");
     for &i in &outputs {
-        let _ = writeln!(x, r#"      <Unknown index="{}"/>"#, i + 1);
+        let list = index_list(&initial_dependency_indices(&M::variables()[i]));
+        let _ = writeln!(
+            x,
+            r#"      <Unknown index="{}" dependencies="{list}"/>"#,
+            i + 1
+        );
     }
     x.push_str("    </InitialUnknowns>\n  </ModelStructure>\n</fmiModelDescription>\n");
     x

@@ -37,5 +37,5 @@ pub mod variable;
 pub use error::ModelError;
 pub use model::Model;
 pub use variable::{
-    Access, Causality, Dependencies, ModelInfo, Variability, Variable, VariableTable,
+    Access, Bounds, Causality, Dependencies, ModelInfo, Variability, Variable, VariableTable,
 };

@@ -134,9 +134,16 @@ pub fn set_string<M: HasParams>(m: &mut M, vr: u32, v: &str) {
 /// Declare a fixed (settable-before-initialization) parameter kept in the model's
 /// [`ParamStore`]: `param!(Real "name", unit, start, "description")`, `param!(Integer "name",
 /// start, "description")`, `param!(Boolean ...)`, `param!(String "name", start, [choices],
-/// "description")`.
+/// "description")`; `param!(tunable Real ...)` declares a Real that may also be set between
+/// steps (`variability="tunable"`; the model applies it at its next sample).
 #[macro_export]
 macro_rules! param {
+    (tunable Real $name:literal, $unit:expr, $start:expr, $descr:expr) => {
+        $crate::Variable {
+            variability: $crate::Variability::Tunable,
+            ..$crate::param!(Real $name, $unit, $start, $descr)
+        }
+    };
     (Real $name:literal, $unit:expr, $start:expr, $descr:expr) => {
         $crate::Variable {
             name: $name,

@@ -237,14 +237,50 @@ pub struct ModelInfo {
     pub description: &'static str,
     /// `version`.
     pub version: &'static str,
+    /// `author`.
+    pub author: &'static str,
+    /// `license`.
+    pub license: &'static str,
+    /// `copyright`.
+    pub copyright: &'static str,
     /// `DefaultExperiment` start, stop and step, s.
     pub default_experiment: (f64, f64, f64),
     /// Units used by the variables: `(name, [kg, m, s, A, K, mol, cd, rad] exponents)`.
     pub units: &'static [(&'static str, [i8; 8])],
 }
 
+/// The `min` and `max` attributes of a Real or Integer variable: the values it admits lie in
+/// `min ..= max` (an Integer's bounds are whole numbers).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Bounds {
+    /// Smallest admitted value.
+    pub min: Option<f64>,
+    /// Largest admitted value.
+    pub max: Option<f64>,
+}
+
+impl Bounds {
+    /// No bound.
+    pub const NONE: Self = Self {
+        min: None,
+        max: None,
+    };
+
+    /// Whether `v` lies within the bounds.
+    pub fn admits(&self, v: f64) -> bool {
+        self.min.is_none_or(|m| v >= m) && self.max.is_none_or(|m| v <= m)
+    }
+}
+
 /// A model's variable table with its lookups.
 pub trait VariableTable: Sized + 'static {
     /// Every variable, value reference = index.
     fn variables() -> &'static [Variable<Self>];
+
+    /// The declared bounds of variable `vr` (`min`/`max` in `modelDescription.xml`); none by
+    /// default.
+    fn bounds(vr: usize) -> Bounds {
+        let _ = vr;
+        Bounds::NONE
+    }
 }

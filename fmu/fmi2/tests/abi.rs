@@ -75,6 +75,9 @@ impl Model for Toy {
         guid: "toy-guid-1",
         description: "test model",
         version: "1",
+        author: "test author",
+        license: "MIT",
+        copyright: "test copyright",
         default_experiment: (0.0, 1.0, 0.1),
         units: &[],
     };

@@ -85,6 +85,6 @@ mod tests {
     #[test]
     fn blob_names_carry_the_interface_version() {
         assert_eq!(blob_name::<PlantFmu>(), "amsim_plant-v3-t1s.bin");
-        assert_eq!(blob_name::<ControllerFmu>(), "amsim_controller-v3-t1s.bin");
+        assert_eq!(blob_name::<ControllerFmu>(), "amsim_controller-v4-t1s.bin");
     }
 }

@@ -22,6 +22,15 @@ pub mod timing;
 pub mod units;
 pub mod upgrade;
 
+/// `copyright` of both model descriptions, from the crate's Cargo metadata (`authors`,
+/// `license`).
+pub const COPYRIGHT: &str = concat!(
+    "Copyright (c) ",
+    env!("CARGO_PKG_AUTHORS"),
+    "; licensed under ",
+    env!("CARGO_PKG_LICENSE")
+);
+
 pub use controller::ControllerFmu;
 pub use plant::PlantFmu;
 pub use registry::{FmuModel, MODELS};

@@ -3,13 +3,13 @@
 //! scenario, so the scenario's own validation (ranges, odd exponents, enum names) checks it and
 //! its error names the parameter.
 
-use amsim_controller::limits::MAX_INTERVALS;
+use amsim_controller::limits::{MAX_H, MAX_INTERVALS, MAX_SUBSTEPS, MIN_H};
 use amsim_controller::scenario::ScenarioError;
 use amsim_controller::Scenario;
 use amsim_fmi2::snapshot::Value;
 use amsim_fmi2::store::HasParams;
 use amsim_fmi2::variable::{format_real, Access, Causality};
-use amsim_fmi2::ModelError;
+use amsim_fmi2::{Bounds, ModelError, VariableTable};
 
 /// The value as a TOML value literal.
 pub fn toml_literal(v: &Value) -> String {
@@ -145,4 +145,86 @@ pub fn validate_max_samples<M: HasParams>(m: &M) -> Result<(), ModelError> {
 fn find<'a, M: HasParams>(m: &'a M, name: &str) -> Option<&'a Value> {
     let vr = M::variables().iter().position(|v| v.name == name)?;
     m.params().get(vr as u32)
+}
+
+/// The bounds (`min`/`max`) of variable `vr` of `M`: for a Real or Integer parameter that is a
+/// scenario key (`is_key`), what the scenario validator admits on its own, found by asking
+/// the validator itself ([`scenario_bounds`]), so the model description and the validation
+/// cannot disagree; for [`MAX_SAMPLES`] the range [`validate_max_samples`] checks; none for
+/// anything else.
+pub fn parameter_bounds<M: VariableTable>(vr: usize, is_key: impl Fn(&str) -> bool) -> Bounds {
+    let Some(v) = M::variables().get(vr) else {
+        return Bounds::NONE;
+    };
+    if v.causality != Causality::Parameter {
+        return Bounds::NONE;
+    }
+    if v.name == MAX_SAMPLES {
+        return Bounds {
+            min: Some(1.0),
+            max: Some(MAX_INTERVALS as f64),
+        };
+    }
+    match v.access {
+        Access::Real { .. } if is_key(v.name) => scenario_bounds(v.name, false),
+        Access::Integer { .. } if is_key(v.name) => scenario_bounds(v.name, true),
+        _ => Bounds::NONE,
+    }
+}
+
+/// The bounds the scenario validator puts on the scenario key `name` (an integer key if
+/// `integer`), asked of the validator: the key alone is set (on the paper scenario) to the
+/// smallest negative, zero and the smallest positive value of its type (−5e−324, 0, 5e−324
+/// for a real; −1, 0, 1 for an integer), and the values its own check refuses tell the bound:
+/// `≥ 0` (min 0), `> 0` (min the smallest positive value, so `min ..` is exactly `> 0`), `< 0`
+/// (max the largest negative value) or none. Cross-field checks are not bounds of one key and
+/// are left to initialization, except the documented limits of `simulation.h` and
+/// `simulation.substeps` (docs/scenarios.md, Limits), which are single-key ranges.
+pub fn scenario_bounds(name: &str, integer: bool) -> Bounds {
+    match name {
+        "simulation.h" => {
+            return Bounds {
+                min: Some(MIN_H),
+                max: Some(MAX_H),
+            }
+        }
+        "simulation.substeps" => {
+            return Bounds {
+                min: Some(1.0),
+                max: Some(f64::from(MAX_SUBSTEPS)),
+            }
+        }
+        _ => {}
+    }
+    let tiny = if integer { 1.0 } else { f64::from_bits(1) };
+    let admits = |v: f64| {
+        let literal = if integer {
+            format!("{}", v as i64)
+        } else {
+            format_real(v)
+        };
+        !matches!(
+            Scenario::parse("", "bounds", &[format!("{name}={literal}")]),
+            Err(ScenarioError::Override { .. })
+        )
+    };
+    match (admits(-tiny), admits(0.0), admits(tiny)) {
+        (false, true, _) => Bounds {
+            min: Some(0.0),
+            max: None,
+        },
+        (false, false, true) => Bounds {
+            min: Some(tiny),
+            max: None,
+        },
+        (true, false, false) => Bounds {
+            min: None,
+            max: Some(-tiny),
+        },
+        (true, true, false) => Bounds {
+            min: None,
+            max: Some(0.0),
+        },
+        _ => Bounds::NONE,
+    }
 }

@@ -74,6 +74,9 @@ pub struct FmuModel {
     pub model_description: fn() -> String,
     /// The introduction of `documentation/index.html`.
     pub intro: &'static str,
+    /// `model.png`, the icon at the archive's root (`fmu/models/icons/`, drawn by its
+    /// `make_icons.py`).
+    pub icon: &'static [u8],
     documentation: fn(&str) -> String,
     /// Every variable, in value-reference order (for the system files).
     pub ports: fn() -> Vec<Port>,
@@ -81,11 +84,13 @@ pub struct FmuModel {
 
 impl FmuModel {
     /// The entry of model `M`, exported by the crate in `fmu/export/<folder>` named `package`,
-    /// documented with `intro` (HTML) before its generated variable table.
+    /// documented with `intro` (HTML) before its generated variable table, with icon `icon`
+    /// (PNG bytes).
     pub const fn of<M: Model>(
         folder: &'static str,
         package: &'static str,
         intro: &'static str,
+        icon: &'static [u8],
     ) -> Self {
         Self {
             identifier: M::INFO.model_identifier,
@@ -94,6 +99,7 @@ impl FmuModel {
             folder,
             model_description: description::model_description::<M>,
             intro,
+            icon,
             documentation: documentation::documentation::<M>,
             ports: ports::<M>,
         }
@@ -112,6 +118,16 @@ impl FmuModel {
 
 /// Every FMU of the repository.
 pub const MODELS: &[FmuModel] = &[
-    FmuModel::of::<ControllerFmu>("controller", "amsim-fmu-controller", docs::CONTROLLER_INTRO),
-    FmuModel::of::<PlantFmu>("plant", "amsim-fmu-plant", docs::PLANT_INTRO),
+    FmuModel::of::<ControllerFmu>(
+        "controller",
+        "amsim-fmu-controller",
+        docs::CONTROLLER_INTRO,
+        include_bytes!("../icons/controller.png"),
+    ),
+    FmuModel::of::<PlantFmu>(
+        "plant",
+        "amsim-fmu-plant",
+        docs::PLANT_INTRO,
+        include_bytes!("../icons/plant.png"),
+    ),
 ];

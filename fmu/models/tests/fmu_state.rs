@@ -62,9 +62,10 @@ fn golden_file(file: &str) -> Vec<u8> {
 }
 
 /// The committed blobs were saved at t = 1 s of the CNGFTSM paper run (after the exchange of
-/// sample 1000). `<model>-v3-t1s.bin` are the current interfaces, written by `cargo xtask golden`
-/// with the row of that sample beside them (`expected-t1s.csv`); loading them, and the second
-/// interfaces' `<model>-v2-t1s.bin` of the same run (upgraded), must give back every column of
+/// sample 1000). `amsim_plant-v3-t1s.bin` and `amsim_controller-v4-t1s.bin` are the current
+/// interfaces, written by `cargo xtask golden` with the row of that sample beside them
+/// (`expected-t1s.csv`); loading them, and the earlier interfaces' `<model>-v2-t1s.bin` and
+/// `amsim_controller-v3-t1s.bin` of the same run (upgraded), must give back every column of
 /// that row bit for bit. `<model>-v1-t1s.bin` (the first interfaces, read
 /// through the upgrade paths) and `<model>-v2-glibc-t1s.bin` were saved by builds before the
 /// deterministic maths (docs/determinism.md), with the row `saved-glibc-t1s.csv`, and are never
@@ -75,6 +76,13 @@ fn golden_file(file: &str) -> Vec<u8> {
 #[test]
 fn committed_golden_blobs_still_load_with_their_values() {
     let current = golden_file("expected-t1s.csv");
+    golden_loads(
+        "v3 + v4",
+        &golden_file("amsim_plant-v3-t1s.bin"),
+        &golden_file("amsim_controller-v4-t1s.bin"),
+        &current,
+        Match::Exact,
+    );
     golden_loads(
         "v3 + v3",
         &golden_file("amsim_plant-v3-t1s.bin"),

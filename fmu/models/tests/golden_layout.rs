@@ -46,7 +46,7 @@ fn upgraded<M: Model>(file: &str, legacy: &str) -> Snapshot<M::State> {
 
 #[test]
 fn current_blobs_re_encode_to_the_same_bytes() {
-    current::<ControllerFmu>("amsim_controller-v3-t1s.bin");
+    current::<ControllerFmu>("amsim_controller-v4-t1s.bin");
     current::<PlantFmu>("amsim_plant-v3-t1s.bin");
 }
 
@@ -69,10 +69,19 @@ fn the_first_plant_interface_upgrades_to_the_second_at_the_same_point() {
 /// the third's blobs of the same point of the same run.
 #[test]
 fn the_second_interfaces_upgrade_to_the_third_at_the_same_point() {
-    let v3 = current::<ControllerFmu>("amsim_controller-v3-t1s.bin");
+    let v3 = upgraded::<ControllerFmu>("amsim_controller-v3-t1s.bin", controller::GUID_V3);
     let v2 = upgraded::<ControllerFmu>("amsim_controller-v2-t1s.bin", controller::GUID_V2);
     assert_eq!(v2, v3);
     let v3 = current::<PlantFmu>("amsim_plant-v3-t1s.bin");
     let v2 = upgraded::<PlantFmu>("amsim_plant-v2-t1s.bin", plant::GUID_V2);
     assert_eq!(v2, v3);
+}
+
+/// The controller's third interface (every parameter fixed) has today's layout: its blob
+/// upgrades to exactly the fourth's of the same point of the same run.
+#[test]
+fn the_third_controller_interface_upgrades_to_the_fourth_at_the_same_point() {
+    let v4 = current::<ControllerFmu>("amsim_controller-v4-t1s.bin");
+    let v3 = upgraded::<ControllerFmu>("amsim_controller-v3-t1s.bin", controller::GUID_V3);
+    assert_eq!(v3, v4);
 }

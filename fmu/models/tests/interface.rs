@@ -14,7 +14,8 @@ use amsim_fmu_models::{params, ControllerFmu, PlantFmu};
 /// second interface: the controller's with the force-feedback integrator, the plant's with the
 /// rotor lag states and the held force-sensor reading; to 3 with the third, variable
 /// communication steps: the controller's off-grid point and held output, the plant's
-/// sub-sample offset).
+/// sub-sample offset; the controller's fourth interface, tunable gains and set-points, kept the
+/// third's layout).
 const CONTROLLER_STATE_LAYOUT: u32 = 3;
 const PLANT_STATE_LAYOUT: u32 = 3;
 

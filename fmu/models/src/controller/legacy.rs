@@ -1,8 +1,9 @@
-//! Reading FMU states serialized by the controller's first interface ([`GUID_V1`]): it had no
-//! `F_meas` input, no `options.force_*` parameters and no force-correction integral in its law
-//! state. An old state is today's with those at their start values (`force_feedback =
-//! estimate`, under which the integral stays 0), so the upgraded controller continues exactly
-//! as the first interface would have.
+//! Reading FMU states serialized by the controller's earlier interfaces. The first
+//! ([`GUID_V1`]) had no `F_meas` input, no `options.force_*` parameters and no
+//! force-correction integral in its law state. An old state is today's with those at their
+//! start values (`force_feedback = estimate`, under which the integral stays 0), so the
+//! upgraded controller continues exactly as the first interface would have. The second had
+//! no off-grid communication points; the third differs from today's only in variabilities.
 
 use super::state::{ControllerState, RunState};
 use amsim_controller::closed_loop::ControllerOutput;
@@ -220,5 +221,15 @@ pub fn upgrade_v2(payload: &[u8]) -> Result<Snapshot<ControllerState>, ModelErro
                 off_grid: None,
             }),
         },
+    })
+}
+
+/// Upgrade a third-interface payload ([`super::GUID_V3`]): the same settable variables in the
+/// same order and the same state layout as today's; only the law gains, `reference.*` and
+/// `options.force_kp/ki` were `fixed` instead of `tunable`.
+pub fn upgrade_v3(payload: &[u8]) -> Result<Snapshot<ControllerState>, ModelError> {
+    decode_payload(payload).map_err(|source| ModelError::Upgrade {
+        guid: super::GUID_V3,
+        source,
     })
 }

@@ -34,7 +34,7 @@ use amsim_controller::observer::ObserverState;
 use amsim_controller::signals::{Command, Measurement, ReferenceSample};
 use amsim_controller::{ControllerKind, ControllerStack};
 use amsim_fmi2::store::{HasParams, ParamStore};
-use amsim_fmi2::{Model, ModelError, ModelInfo, Variable, VariableTable};
+use amsim_fmi2::{Model, ModelError, ModelInfo, Variability, Variable, VariableTable};
 use amsim_plant::State;
 use state::{ControllerState, OffGrid, RunState};
 
@@ -52,6 +52,8 @@ struct Run {
     published_finite: bool,
     /// Set while the communication point is between samples (then `k` is the next sample).
     off_grid: Option<OffGrid>,
+    /// The parameter values the stack was built or last retuned from.
+    params: ParamStore,
 }
 
 /// One instance of the controller FMU.
@@ -76,6 +78,10 @@ impl VariableTable for ControllerFmu {
     fn variables() -> &'static [Variable<Self>] {
         variables::VARIABLES.as_slice()
     }
+
+    fn bounds(vr: usize) -> amsim_fmi2::Bounds {
+        params::parameter_bounds::<Self>(vr, |n| !variables::NON_SCENARIO.contains(&n))
+    }
 }
 
 impl HasParams for ControllerFmu {
@@ -91,7 +97,11 @@ pub use legacy::GUID_V1;
 
 /// The controller's GUID. Change it (and the fingerprint test) whenever the variables or the
 /// FMU-state layout change.
-pub const GUID: &str = "amsim-controller-fmi2-v3-i19a04a5287464401";
+pub const GUID: &str = "amsim-controller-fmi2-v4-i94e91adad0e7f9cd";
+
+/// The GUID of the third interface (every parameter `fixed`), whose serialized states are
+/// still read.
+pub const GUID_V3: &str = "amsim-controller-fmi2-v3-i19a04a5287464401";
 
 /// The GUID of the second interface (before variable communication steps), whose serialized
 /// states are still read.
@@ -142,22 +152,56 @@ impl ControllerFmu {
             published: None,
             published_finite: true,
             off_grid: None,
+            params: self.params.clone(),
         });
         self.params.mark_applied();
         Ok(())
     }
 
+    /// The running loop, applying parameters set since it was built: a change of tunable
+    /// parameters only (the law gains, `reference.*`, `options.force_kp/ki`: what may be set
+    /// after initialization) retunes it, anything else (possible only until
+    /// `fmi2ExitInitializationMode`) rebuilds it.
     fn running(&mut self) -> Result<&mut Run, ModelError> {
-        if self.run.is_none() || self.params.changed() {
-            self.build()?;
+        match &self.run {
+            None => self.build()?,
+            Some(run) if self.params.changed() => {
+                if only_tunable_changed(&run.params, &self.params) {
+                    self.retune()?;
+                } else {
+                    self.build()?;
+                }
+            }
+            Some(_) => {}
         }
         self.run.as_mut().ok_or(NOT_INITIALIZED)
+    }
+
+    /// Apply changed tunable parameters: the stack of the new configuration continues from the
+    /// current dynamic state (sample counter, applied command, observer and law state), so
+    /// the new values act from the next sample computed. A sample already published (read)
+    /// is still committed as read; its outputs, read again, are recomputed with the new values.
+    /// Nothing precomputed depends on a tunable value: the observer's matrix exponential uses
+    /// only the observer gains, `simulation.h` and the controller model, which are fixed.
+    fn retune(&mut self) -> Result<(), ModelError> {
+        let (sc, kind) = self.configuration()?;
+        let run = self.run.as_mut().ok_or(NOT_INITIALIZED)?;
+        let mut stack = ControllerStack::from_scenario(&sc, kind);
+        stack.restore(&run.stack.snapshot());
+        run.stack = stack;
+        run.params = self.params.clone();
+        self.params.mark_applied();
+        self.inputs_changed = true;
+        Ok(())
     }
 
     /// The output for the current sample (computed on demand, see the module docs); an error
     /// if it is not finite.
     #[inline]
     pub(crate) fn output(&mut self) -> Result<&ControllerOutput, ModelError> {
+        if self.params.changed() && self.run.is_some() {
+            self.running()?;
+        }
         let held =
             !self.params.changed() && self.run.as_ref().is_some_and(|r| r.off_grid.is_some());
         let cached = held
@@ -258,6 +302,14 @@ impl ControllerFmu {
     }
 }
 
+/// Whether every parameter that differs between `old` and `new` is tunable.
+fn only_tunable_changed(old: &ParamStore, new: &ParamStore) -> bool {
+    let vars = ControllerFmu::variables();
+    new.iter().all(|(vr, v)| {
+        old.get(vr) == Some(v) || vars[vr as usize].variability == Variability::Tunable
+    })
+}
+
 /// Whether the command and every diagnostic are finite (`x · 0` is 0 exactly for finite `x`).
 /// Plain array loops: a chained iterator compiles to a jump table per element here.
 #[inline]
@@ -317,6 +369,9 @@ impl Model for ControllerFmu {
             "), sampled every simulation.h"
         ),
         version: env!("CARGO_PKG_VERSION"),
+        author: env!("CARGO_PKG_AUTHORS"),
+        license: env!("CARGO_PKG_LICENSE"),
+        copyright: crate::COPYRIGHT,
         default_experiment: (0.0, 50.0, 0.001),
         units: crate::units::UNITS,
     };
@@ -435,7 +490,7 @@ impl Model for ControllerFmu {
         self.output().map(|o| &o.command.u[..])
     }
 
-    const LEGACY_GUIDS: &'static [&'static str] = &[legacy::GUID_V1, GUID_V2];
+    const LEGACY_GUIDS: &'static [&'static str] = &[legacy::GUID_V1, GUID_V2, GUID_V3];
 
     fn upgrade(
         which: usize,
@@ -444,6 +499,7 @@ impl Model for ControllerFmu {
         match which {
             0 => legacy::upgrade_v1(payload),
             1 => legacy::upgrade_v2(payload),
+            2 => legacy::upgrade_v3(payload),
             _ => Err(ModelError::State {
                 reason: format!("unknown earlier interface {which}"),
             }),

@@ -89,14 +89,14 @@ macro_rules! head {
     param!(Real "plant.iz", Some("kg.m2"), 0.307, "Controller model: inertia Iz"),
     param!(Real "plant.kt", Some("kg/s"), 0.09, "Controller model: drag coefficient kt"),
     param!(Real "plant.l", Some("m"), 0.25, "Controller model: centre to motor shaft l"),
-    param!(Real "reference.x_d", Some("m"), 0.0, "Internal reference x_d (position mode)"),
-    param!(Real "reference.y_d", Some("m"), 1.0, "Internal reference y_d"),
-    param!(Real "reference.z_d", Some("m"), 1.0, "Internal reference z_d"),
-    param!(Real "reference.psi_d", Some("rad"), 0.0, "Internal reference psi_d"),
-    param!(Real "reference.force_start", Some("s"), 10.0,
+    param!(tunable Real "reference.x_d", Some("m"), 0.0, "Internal reference x_d (position mode)"),
+    param!(tunable Real "reference.y_d", Some("m"), 1.0, "Internal reference y_d"),
+    param!(tunable Real "reference.z_d", Some("m"), 1.0, "Internal reference z_d"),
+    param!(tunable Real "reference.psi_d", Some("rad"), 0.0, "Internal reference psi_d"),
+    param!(tunable Real "reference.force_start", Some("s"), 10.0,
         "Internal references: start of force mode on x"),
-    param!(Real "reference.force_rate", Some("N/s"), 0.5, "Internal references: slope of the F_d ramp"),
-    param!(Real "reference.force_max", Some("N"), 5.0, "Internal references: final F_d"),
+    param!(tunable Real "reference.force_rate", Some("N/s"), 0.5, "Internal references: slope of the F_d ramp"),
+    param!(tunable Real "reference.force_max", Some("N"), 5.0, "Internal references: final F_d"),
     param!(Real "observer.eta1", Some("1/s"), -20.0, "Position ESO gain eta1 (< 0, Table 4)"),
     param!(Real "observer.eta2", Some("1/s2"), -400.0, "Position ESO gain eta2 (< 0)"),
     param!(Real "observer.eta3", Some("1/s"), -60.0, "Attitude ESO gain eta3 (< 0)"),
@@ -115,8 +115,8 @@ macro_rules! head {
         "[option] U4 = -(L+v) Iz / l (restored, default) or -(L+v) Iz (printed)"),
     param!(String "options.force_feedback", "estimate", &["estimate", "measured"],
         "Force law: estimate (the paper, theta_d = atan(F_d/(m g))) or measured (PI correction on F_d - F_meas)"),
-    param!(Real "options.force_kp", None, 0.0, "Measured-force correction: proportional gain"),
-    param!(Real "options.force_ki", Some("1/s"), 1.0, "Measured-force correction: integral gain"),
+    param!(tunable Real "options.force_kp", None, 0.0, "Measured-force correction: proportional gain"),
+    param!(tunable Real "options.force_ki", Some("1/s"), 1.0, "Measured-force correction: integral gain"),
     param!(String "options.eso_input", "realized", &["realized", "commanded"],
         "[option] position-ESO input: realized from U1 and attitude (default) or the commanded u_i"),
     ] };
@@ -311,13 +311,14 @@ pub static VARIABLES: LazyLock<[V; LEN]> = LazyLock::new(|| {
     table
 });
 
-/// A law's gain as a fixed parameter kept in the parameter store (as `param!` declares one).
+/// A law's gain as a tunable parameter kept in the parameter store (as `param!` declares
+/// one): settable between steps, it takes effect at the controller's next sample.
 fn gain(p: ScenarioParam) -> V {
     V {
         name: p.key,
         description: p.description,
         causality: Causality::Parameter,
-        variability: Variability::Fixed,
+        variability: Variability::Tunable,
         access: match p.value {
             ParamValue::Real(start) => Access::Real {
                 unit: p.unit,

@@ -86,6 +86,10 @@ impl VariableTable for PlantFmu {
     fn variables() -> &'static [Variable<Self>] {
         variables::VARIABLES
     }
+
+    fn bounds(vr: usize) -> amsim_fmi2::Bounds {
+        params::parameter_bounds::<Self>(vr, variables::is_scenario_key)
+    }
 }
 
 impl HasParams for PlantFmu {
@@ -297,6 +301,9 @@ impl Model for PlantFmu {
         guid: GUID,
         description: "Aerial manipulator plant: 6-DoF quadrotor with a fixed arm under the eq. (29) wind, fixed-step RK4",
         version: env!("CARGO_PKG_VERSION"),
+        author: env!("CARGO_PKG_AUTHORS"),
+        license: env!("CARGO_PKG_LICENSE"),
+        copyright: crate::COPYRIGHT,
         default_experiment: (0.0, 50.0, 0.001),
         units: crate::units::UNITS,
     };
