@@ -2,7 +2,8 @@
 //! `fmpy validate` and `fmutool -check`; the Gauss-Seidel closed loop in fmpy's `FMU2Slave`,
 //! bit-identical to the in-process run for every controller (all five in one Python process);
 //! and libcosim's Jacobi master, bit-identical to the in-process loop with one sample of
-//! measurement delay.
+//! measurement delay; Ecos (ecospy), in process and one process per FMU, bit-identical to the
+//! in-process loop in Ecos's documented order of calls.
 
 mod support;
 
@@ -133,6 +134,79 @@ fn libcosim_runs_the_pair_with_exactly_one_sample_of_delay() {
         out.contains("bit-identical to the in-process loop with one sample"),
         "{out}"
     );
+}
+
+/// The in-process loop in the order Ecos's fixed-step master calls the FMUs
+/// (`fmu/models/tests/py/ecospy_closed_loop.py` derives it from Ecos's sources): at sample
+/// k ≥ 1 the plant integrates over [t_k, t_k+1) the command of sample k computed from the
+/// measurement of t_{k−1} (read right after the controller's step, before the transfer),
+/// while the controller commits sample k recomputed from the measurement of t_k (read after
+/// the transfer), which is also what its outputs show and what its observer takes as the
+/// applied command. Sample 0 sees t_0's measurement in both reads (initialization transfers
+/// it first).
+fn ecos_order_run(sc: &Scenario, kind: ControllerKind) -> Vec<Sample> {
+    let mut plant = PlantStack::from_scenario(sc);
+    let mut ctl = ControllerStack::from_scenario(sc, kind);
+    let params = *plant.plant().params();
+    let n = sc.intervals();
+    let mut applied = Command::default();
+    let mut prev = plant.measure(0);
+    let mut rows = Vec::with_capacity(n as usize + 1);
+    for k in 0..=n {
+        let now = plant.measure(k);
+        let truth = plant.truth(k);
+        let late = (k > 0).then(|| {
+            let base = ctl.snapshot();
+            let seen = Measurement { t: now.t, ..prev };
+            let out = ctl.sample(&seen, &applied);
+            ctl.restore(&base);
+            out.command
+        });
+        let out = ctl.sample(&now, &applied);
+        rows.push(assemble_sample(&params, &now, &truth, &out));
+        if k < n {
+            plant
+                .advance(k, &late.unwrap_or(out.command))
+                .expect("the loop in Ecos's order diverged");
+        }
+        applied = out.command;
+        prev = now;
+    }
+    rows
+}
+
+fn ecospy_run(mode: &str, steps: u64) {
+    let dir = scratch(&format!("ecospy-{mode}"));
+    let sc = Scenario::paper();
+    let kind = ControllerKind::Cngftsm;
+    write_csv(&dir.join("ecos_order.csv"), &ecos_order_run(&sc, kind));
+    write_csv(&dir.join("zero_delay.csv"), &simulate(&sc, kind).rows);
+    let script = repo_root().join("fmu/models/tests/py/ecospy_closed_loop.py");
+    let out = run(Process::new(python())
+        .arg(script)
+        .arg(mode)
+        .arg(fmu("amsim_controller"))
+        .arg(fmu("amsim_plant"))
+        .arg(dir.join("ecos_order.csv"))
+        .arg(dir.join("zero_delay.csv"))
+        .arg(kind.name())
+        .arg(steps.to_string())
+        .current_dir(&dir));
+    assert!(
+        out.contains("bit-identical to the in-process loop in Ecos's order"),
+        "{out}"
+    );
+}
+
+#[test]
+fn ecospy_runs_the_pair_in_process_bit_identical_to_its_documented_order() {
+    ecospy_run("local", Scenario::paper().intervals());
+}
+
+#[test]
+fn ecospy_runs_each_fmu_in_its_own_process_bit_identical_to_its_documented_order() {
+    // The whole run too: every sample crosses the two process boundaries.
+    ecospy_run("proxy", Scenario::paper().intervals());
 }
 
 /// fmpy's own master (`simulate_fmu`, default settings) on a diverging plant: the step returns
