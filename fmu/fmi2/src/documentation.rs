@@ -3,7 +3,7 @@
 
 use crate::description::{dependency_indices, escape};
 use crate::model::Model;
-use crate::variable::Causality;
+use crate::variable::{format_real, Bounds, Causality};
 use std::fmt::Write;
 
 /// The documentation page of model `M`; `intro` is HTML inserted before the table.
@@ -19,7 +19,8 @@ code{{white-space:nowrap}}</style></head><body>\n<h1>{name}</h1>\n<p>{descr}</p>
 <p>FMI 2.0 Co-Simulation, model identifier <code>{id}</code>, GUID <code>{guid}</code>. \
 Default experiment: {t0} s to {t1} s with a communication step of {dt} s.</p>\n{intro}\n\
 <h2>Variables</h2>\n<table>\n<tr><th>#</th><th>value reference</th><th>name</th><th>type</th>\
-<th>causality</th><th>variability</th><th>unit</th><th>start</th><th>direct dependencies</th>\
+<th>causality</th><th>variability</th><th>unit</th><th>start</th><th>range</th>\
+<th>direct dependencies</th>\
 <th>description</th></tr>\n",
         name = escape(info.model_name),
         descr = escape(info.description),
@@ -56,10 +57,12 @@ Default experiment: {t0} s to {t1} s with a communication step of {dt} s.</p>\n{
         } else {
             String::new()
         };
+        let integer = matches!(v.access, crate::variable::Access::Integer { .. });
+        let range = escape(&range_text(M::bounds(vr), integer));
         let _ = writeln!(
             h,
             "<tr><td>{}</td><td>{vr}</td><td><code>{}</code></td><td>{}</td><td>{}</td><td>{}</td>\
-<td>{}</td><td>{start}</td><td>{}</td><td>{}</td></tr>",
+<td>{}</td><td>{start}</td><td>{range}</td><td>{}</td><td>{}</td></tr>",
             vr + 1,
             escape(v.name),
             v.var_type().xml(),
@@ -72,4 +75,51 @@ Default experiment: {t0} s to {t1} s with a communication step of {dt} s.</p>\n{
     }
     h.push_str("</table>\n</body></html>\n");
     h
+}
+
+/// The bounds as a reader wants them: `> 0` and `< 0` for the smallest positive and largest
+/// negative value (an open bound at zero), `≥ a`, `≤ b`, `a … b`, or nothing (whole numbers
+/// for an Integer).
+fn range_text(b: Bounds, integer: bool) -> String {
+    let tiny = f64::from_bits(1);
+    let f = |x: f64| {
+        if integer {
+            format!("{}", x as i64)
+        } else {
+            format_real(x)
+        }
+    };
+    match (b.min, b.max) {
+        (Some(m), None) if m == tiny => "> 0".to_string(),
+        (None, Some(m)) if m == -tiny => "< 0".to_string(),
+        (Some(a), None) => format!("≥ {}", f(a)),
+        (None, Some(b)) => format!("≤ {}", f(b)),
+        (Some(a), Some(b)) => format!("{} … {}", f(a), f(b)),
+        (None, None) => String::new(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{range_text, Bounds};
+
+    #[test]
+    fn ranges_read_as_bounds() {
+        let b = |min, max| range_text(Bounds { min, max }, false);
+        assert_eq!(b(Some(5e-324), None), "> 0");
+        assert_eq!(b(None, Some(-5e-324)), "< 0");
+        assert_eq!(b(Some(0.0), None), "≥ 0.0");
+        assert_eq!(b(Some(1e-6), Some(1.0)), "1e-6 … 1.0");
+        assert_eq!(b(None, None), "");
+        assert_eq!(
+            range_text(
+                Bounds {
+                    min: Some(1.0),
+                    max: Some(1e8)
+                },
+                true
+            ),
+            "1 … 100000000"
+        );
+    }
 }

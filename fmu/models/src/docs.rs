@@ -1,5 +1,5 @@
 //! The introductions of the two FMUs' `documentation/index.html` (the variable tables follow,
-//! generated from the models' variable tables).
+//! generated from the models' variable tables, with each parameter's variability and bounds).
 
 /// Introduction of `amsim_controller.fmu`.
 pub const CONTROLLER_INTRO: &str = concat!(
@@ -9,8 +9,12 @@ observers and the control law selected by <code>controller</code> ("#,
     amsim_controller::law_text!(paper_label),
     " by default; ",
     amsim_controller::law_text!(other_labels, ", "),
-    r#"). Every gain and every [option] of MODEL.md is a parameter, settable before
-<code>fmi2ExitInitializationMode</code>.</p>
+    r#"). Every gain and every [option] of MODEL.md is a parameter. The law gains, the
+<code>reference.*</code> set-points (the force set-point is <code>reference.force_max</code>) and
+<code>options.force_kp/ki</code> are tunable: set between steps, a new value acts from the next
+sample, the controller continuing from the same observer and law state. The others, among them
+the observer gains (they feed the observer's precomputed matrix exponential), are fixed: set
+them before <code>fmi2ExitInitializationMode</code>.</p>
 <h2>Wiring</h2>
 <p>Inputs <code>x … r</code> carry the names of <code>amsim_plant</code>'s outputs and outputs
 <code>U1 … U4</code> those of its inputs: connect by name. With
@@ -18,16 +22,19 @@ observers and the control law selected by <code>controller</code> ("#,
 <code>reference.*</code> parameters), so a pure wiring of the two FMUs reproduces the study; set it
 to true to drive <code>x_d, y_d, z_d, psi_d, F_d_ref, dF_d_ref, force_mode</code> from outside.</p>
 <h2>Sampling</h2>
-<p>The communication step must equal <code>simulation.h</code>. At t<sub>k</sub> = k·h the
-outputs are the command of sample k, with direct feedthrough from the inputs (declared in
-ModelStructure): they are computed on first read and recomputed if inputs change before the next
-read. <code>fmi2DoStep</code> commits the sample that was last read. A Gauss-Seidel master (set
-plant outputs → read controller → set plant inputs → step both) reproduces the in-process loop
-bit for bit; a Jacobi master (libcosim's fixed-step algorithm) gives one sample (h) of
-measurement delay.</p>
+<p>The controller samples at t<sub>k</sub> = k·h (h = <code>simulation.h</code>) whatever the
+communication step: <code>fmi2DoStep(t, Δ)</code> runs every sample with t ≤ t<sub>k</sub> &lt; t + Δ
+from the inputs set at t, and between samples the outputs hold the last sample's. At
+t<sub>k</sub> the outputs are the command of sample k, with direct feedthrough from the inputs
+(declared in ModelStructure): they are computed on first read and recomputed if inputs change
+before the next read. <code>fmi2DoStep</code> commits the sample that was last read. A
+Gauss-Seidel master (set plant outputs → read controller → set plant inputs → step both at h)
+reproduces the in-process loop bit for bit; a Jacobi master (libcosim's fixed-step algorithm)
+gives one sample (h) of measurement delay.</p>
 <h2>Errors</h2>
-<p>Unknown value references, wrong types, non-finite inputs, parameters out of range, a step
-that is not h or not at the controller's time, and reading a non-finite command return
+<p>Unknown value references, wrong types, non-finite inputs, parameters out of range, a fixed
+parameter set after initialization, a step not at the controller's time or over
+<code>fmu.max_samples_per_step</code> samples, and reading a non-finite command return
 <code>fmi2Error</code> with a logged message naming the variable; the instance is then in the
 error state until <code>fmi2Reset</code> or <code>fmi2SetFMUstate</code>. A step whose command
 is non-finite returns <code>fmi2Discard</code>: the sample is not committed,
@@ -46,7 +53,9 @@ disturbances the controller's observers estimate; <code>F</code> is the contact 
 paper reports it, <code>Fx_thrust</code> the physical horizontal thrust (direct feedthrough from
 U1).</p>
 <h2>Stepping</h2>
-<p>A communication step must be a whole number of periods h (inputs held over it). A step whose
+<p>Any positive communication step (inputs held over it): the plant integrates to the exact
+communication point, cutting the step at the samples t<sub>k</sub> = k·h (a whole period is the
+in-process RK4 period; a part shorter than h one shorter integration). A step whose
 state becomes non-finite returns <code>fmi2Discard</code> (FMI 2.0 §4.2.3): the outputs stay at
 the last finite period, <code>fmi2GetRealStatus(fmi2LastSuccessfulTime)</code> is its time,
 <code>fmi2GetBooleanStatus(fmi2Terminated)</code> is true and the logged message says why; only
