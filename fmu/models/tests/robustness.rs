@@ -106,10 +106,12 @@ fn unknown_and_mistyped_value_references_are_named() {
         "{msgs:?}"
     );
     usable_after_reset(&ctl, &mut inst);
-    let lam = ctl.vr["cngftsm.position.lambda"];
-    let msgs = logged(|| assert!(Common::set_real(&mut inst, &[lam], &[12.0]).is_err()));
+    // A fixed parameter (the observer gains feed the precomputed ESO discretization) after
+    // initialization; a tunable one (the law gains) is accepted there (fmu/models/tests/tunable.rs).
+    let eta = ctl.vr["observer.eta1"];
+    let msgs = logged(|| assert!(Common::set_real(&mut inst, &[eta], &[-12.0]).is_err()));
     assert!(
-        has(&msgs, &["`cngftsm.position.lambda`", "fixed parameter"]),
+        has(&msgs, &["`observer.eta1`", "fixed parameter"]),
         "{msgs:?}"
     );
     usable_after_reset(&ctl, &mut inst);

@@ -1,7 +1,8 @@
 //! The controller FMU's variable table: value reference = position in [`VARIABLES`]. Inputs and
 //! outputs carry the CSV column names of MODEL.md §9; parameters carry the scenario-file keys.
 //! The control laws' gains come from the laws' own parameter tables
-//! ([`amsim_controller::Scenario::gain_params`]), between the other parameters and the inputs.
+//! ([`amsim_controller::Scenario::gain_params`]), between the other parameters and the inputs;
+//! they, the `reference.*` set-points and `options.force_kp/ki` are tunable, the rest fixed.
 
 use super::ControllerFmu;
 use amsim_controller::law::param::{ParamValue, ScenarioParam};
