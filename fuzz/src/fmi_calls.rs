@@ -543,7 +543,7 @@ unsafe fn serialize_round_trip<M: Model>(
             0 => size,
             1 if size > 0 => {
                 let i = b.next() as usize % size;
-                buf[i] = buf[i].wrapping_add(1 + (b.next() % 255) as Fmi2Byte);
+                buf[i] = (buf[i] as u8).wrapping_add(1 + b.next() % 255) as Fmi2Byte;
                 size
             }
             2 => size / 2,

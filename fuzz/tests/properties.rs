@@ -1,7 +1,8 @@
 //! Generated inputs for the harnesses (proptest): scenario files made by mutating the embedded
 //! scenarios line by line (values replaced by edge values, lines deleted, duplicated, cut,
 //! unknown keys added), raw bytes, and FMI call sequences. The case count is the proptest
-//! default (256 per property; `PROPTEST_CASES` raises it for a longer campaign).
+//! default (256 per property; `PROPTEST_CASES` raises it for a longer campaign) and the seed
+//! is fixed unless `PROPTEST_RNG_SEED` is set.
 
 use amsim_controller::scenario::embedded;
 use amsim_fuzz::{fmi_calls, scenario};
@@ -88,7 +89,23 @@ fn mutate(base: &str, edits: &[Edit]) -> String {
     lines.join("\n")
 }
 
+/// The test command's cases are the same on every run (seed 0x5eed, so that a new failure is
+/// a change of the code, not of luck); `PROPTEST_RNG_SEED=N` picks other cases for a campaign.
+fn config() -> ProptestConfig {
+    let base = ProptestConfig::default();
+    if std::env::var_os("PROPTEST_RNG_SEED").is_some() {
+        base
+    } else {
+        ProptestConfig {
+            rng_seed: proptest::test_runner::RngSeed::Fixed(0x5eed),
+            ..base
+        }
+    }
+}
+
 proptest! {
+    #![proptest_config(config())]
+
     #[test]
     fn mutated_scenarios(which in 0..2usize, edits in prop::collection::vec(edit(), 1..4)) {
         let base = embedded(["paper", "wall"][which]).expect("embedded scenario");

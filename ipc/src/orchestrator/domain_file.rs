@@ -132,8 +132,12 @@ impl DomainFile {
     fn write_mode(&self, path: &Path, mode: u32) -> Result<()> {
         use std::io::Write;
         use std::os::unix::fs::OpenOptionsExt;
+        // Unique per write, not only per process: two runs of one process (threads, tests)
+        // may write the same directory's domain.json at once.
+        static WRITES: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+        let n = WRITES.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         let mut tmp = path.as_os_str().to_owned();
-        tmp.push(format!(".{}.tmp", std::process::id()));
+        tmp.push(format!(".{}-{n}.tmp", std::process::id()));
         let tmp = PathBuf::from(tmp);
         let text = serde_json::to_string_pretty(self)
             .map_err(|e| IpcError::json("serializing domain.json", e))?;
