@@ -12,15 +12,15 @@ use std::collections::{BTreeMap, BTreeSet, VecDeque};
 use std::path::{Path, PathBuf};
 
 /// The crates checked (source directories relative to the workspace root). Not yet listed
-/// (docs/architecture.md, "Module dependencies"): `controller/src` (the scenario holds every
-/// law's gain section and each law reads its section from the scenario) and `fmu/models/src`
-/// (each adapter and its variable table call each other).
+/// (docs/architecture.md, "Module dependencies"): `fmu/models/src` (each adapter and its
+/// variable table call each other).
 const CRATES: &[&str] = &[
     "ipc/src",
     "ipcbench/src",
     "src",
     "plant/src",
     "fmu/fmi2/src",
+    "controller/src",
 ];
 
 type Module = Vec<String>;

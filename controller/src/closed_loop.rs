@@ -22,6 +22,21 @@ use amsim_plant::dynamics::thrust_x;
 use amsim_plant::maths;
 use amsim_plant::{Plant, SensorNoise, State};
 
+/// The observers built from a scenario. Here, above both, so that the observer module does not
+/// depend on the scenario (which validates the observer gains with it).
+impl Observer {
+    /// The observers of `scenario`: its `[observer]` gains and ESO input option, its `[plant]`
+    /// as model, its sample period.
+    pub fn from_scenario(scenario: &Scenario) -> Self {
+        Self::new(
+            &scenario.observer,
+            scenario.options.eso_input,
+            scenario.plant,
+            scenario.simulation.h,
+        )
+    }
+}
+
 /// A run whose state became non-finite.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("diverged at t = {t} s: {channel} became non-finite (sample {k})")]

@@ -14,6 +14,7 @@ pub mod contact_metrics;
 pub mod discretize;
 pub mod echo;
 pub mod gains;
+#[macro_use]
 pub mod law;
 pub mod limits;
 pub mod metrics;

@@ -16,11 +16,12 @@
 //! at a time, and needed the whole run in memory.
 
 use crate::contact_metrics::ContactMetrics;
-use crate::maths;
-use crate::metrics::{
-    Figure10, ForceMetrics, Metrics, MetricsConfig, ObserverMetrics, PerStage, SettleTimes,
+use crate::metrics::config::MetricsConfig;
+use crate::metrics::report::{
+    Figure10, ForceMetrics, Metrics, ObserverMetrics, PerStage, SettleTimes,
 };
 use crate::sample::Sample;
+use amsim_plant::maths;
 
 /// A half-open time window `[start, end)`.
 #[derive(Debug, Clone, Copy)]

@@ -10,7 +10,6 @@
 use crate::discretize::{zoh2, zoh2_norm};
 use crate::gains::ObserverGains;
 use crate::options::EsoInput;
-use crate::scenario::Scenario;
 use crate::signals::{Command, Estimates, Measurement};
 use crate::trig::AttitudeTrig;
 use amsim_plant::PlantParams;
@@ -96,17 +95,6 @@ impl Observer {
             channels: [pos, pos, pos, att, att, att],
             started: false,
         }
-    }
-
-    /// The observers of `scenario`: its `[observer]` gains and ESO input option, its `[plant]`
-    /// as model, its sample period.
-    pub fn from_scenario(scenario: &Scenario) -> Self {
-        Self::new(
-            &scenario.observer,
-            scenario.options.eso_input,
-            scenario.plant,
-            scenario.simulation.h,
-        )
     }
 
     /// The current estimates.

@@ -7,7 +7,7 @@
 
 use crate::gains::ObserverGains;
 use crate::limits;
-use crate::metrics::MetricsConfig;
+use crate::metrics::config::MetricsConfig;
 use crate::observer;
 use crate::options::Options;
 use crate::reference::ReferenceConfig;
@@ -103,7 +103,8 @@ impl InitialState {
 
 /// Generates [`Scenario`] with one gains section per law of the table that has gains.
 macro_rules! define_scenario {
-    (() $($name:ident : $V:ident => $law:ty, $label:literal, $descr:literal $(, gains $G:ty)?;)*) => {
+    (() $($name:ident : $V:ident => $law:ty, $label:literal, $descr:literal,
+          new($s:ident) $new:expr $(, gains $G:ty)?;)*) => {
         /// A complete scenario.
         #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
         #[serde(default, deny_unknown_fields)]
@@ -141,7 +142,7 @@ macro_rules! define_scenario {
     };
 }
 
-crate::for_each_law!(define_scenario);
+for_each_law!(define_scenario);
 
 /// Why a scenario was rejected.
 #[derive(Debug, thiserror::Error)]

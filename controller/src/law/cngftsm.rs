@@ -4,10 +4,9 @@
 
 use super::param::{Bound, GainParam, Gains};
 use super::surface::switch;
-use super::{Compensation, Law};
+use super::bracket::{Compensation, Law};
 use amsim_plant::maths;
 use crate::options::{Options, SurfaceDerivative, Switching};
-use crate::scenario::Scenario;
 use amsim_plant::validate;
 use serde::{Deserialize, Serialize};
 
@@ -243,10 +242,6 @@ impl Law for Cngftsm {
     const COMPENSATION: Compensation = Compensation::Estimates;
     const INTEGRATES: bool = false;
 
-    fn from_scenario(scenario: &Scenario) -> Self {
-        Self::new(&scenario.cngftsm, &scenario.options)
-    }
-
     #[inline]
     fn position(&self, e: f64, de: f64, _integral: f64) -> (f64, f64) {
         self.position.bracket(e, de)
@@ -261,6 +256,7 @@ impl Law for Cngftsm {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::scenario::Scenario;
 
     /// The bracket's non-reaching terms are the time derivative of the surface's error terms:
     /// d/dt(α e + (1/β)|e|^(p/q) sgn e) = α ė + (1/β)(p/q)|e|^(p/q−1) ė — the identity behind

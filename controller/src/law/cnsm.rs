@@ -2,12 +2,11 @@
 //! CNGFTSM attitude law. Section `[cnsm]` holds the surface; γ, λ, ε come from
 //! `[cngftsm.position]`.
 
-use super::cngftsm::{Ngftsm, SmcGains};
+use super::cngftsm::{CngftsmGains, Ngftsm, SmcGains};
 use super::param::{Bound, GainParam, Gains};
 use super::surface::{sig, switch};
-use super::{Compensation, Law};
-use crate::options::Switching;
-use crate::scenario::Scenario;
+use super::bracket::{Compensation, Law};
+use crate::options::{Options, Switching};
 use amsim_plant::validate;
 use serde::{Deserialize, Serialize};
 
@@ -89,18 +88,21 @@ pub struct Cnsm {
     attitude: Ngftsm,
 }
 
-impl Law for Cnsm {
-    const COMPENSATION: Compensation = Compensation::Estimates;
-    const INTEGRATES: bool = false;
-
-    fn from_scenario(scenario: &Scenario) -> Self {
-        let o = &scenario.options;
-        let smc = &scenario.cngftsm;
+impl Cnsm {
+    /// The CNSM brackets for its gains `cnsm`, the CNGFTSM gains `smc` it shares (the position
+    /// reaching law, the attitude channels) and `options`.
+    pub fn new(cnsm: &CnsmGains, smc: &CngftsmGains, options: &Options) -> Self {
+        let o = options;
         Self {
-            position: CnsmBracket::new(scenario.cnsm, smc.position, o.switching),
+            position: CnsmBracket::new(*cnsm, smc.position, o.switching),
             attitude: Ngftsm::new(smc.attitude, o.switching, o.surface_derivative),
         }
     }
+}
+
+impl Law for Cnsm {
+    const COMPENSATION: Compensation = Compensation::Estimates;
+    const INTEGRATES: bool = false;
 
     #[inline]
     fn position(&self, e: f64, de: f64, _integral: f64) -> (f64, f64) {
@@ -116,6 +118,7 @@ impl Law for Cnsm {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::scenario::Scenario;
     use amsim_plant::maths;
 
     #[test]

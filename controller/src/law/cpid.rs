@@ -2,8 +2,7 @@
 //! reported as 0.
 
 use super::param::{Bound, GainParam, Gains};
-use super::{Compensation, Law};
-use crate::scenario::Scenario;
+use super::bracket::{Compensation, Law};
 use amsim_plant::validate;
 use serde::{Deserialize, Serialize};
 
@@ -88,13 +87,16 @@ pub fn pid<const A: bool>(g: &PidGains<A>, e: f64, de: f64, integral: f64) -> (f
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Cpid(CpidGains);
 
+impl Cpid {
+    /// The CPID brackets for `gains`.
+    pub fn new(gains: CpidGains) -> Self {
+        Self(gains)
+    }
+}
+
 impl Law for Cpid {
     const COMPENSATION: Compensation = Compensation::Estimates;
     const INTEGRATES: bool = true;
-
-    fn from_scenario(scenario: &Scenario) -> Self {
-        Self(scenario.cpid)
-    }
 
     #[inline]
     fn position(&self, e: f64, de: f64, integral: f64) -> (f64, f64) {

@@ -2,8 +2,7 @@
 //! Section `[ibc]`. Its sliding variables report the backstepping error e2.
 
 use super::param::{Bound, GainParam, Gains};
-use super::{Compensation, Law};
-use crate::scenario::Scenario;
+use super::bracket::{Compensation, Law};
 use amsim_plant::validate;
 use serde::{Deserialize, Serialize};
 
@@ -96,13 +95,16 @@ pub fn ibc<const A: bool>(g: &IbcChannelGains<A>, e: f64, de: f64, integral: f64
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Ibc(IbcGains);
 
+impl Ibc {
+    /// The IBC brackets for `gains`.
+    pub fn new(gains: IbcGains) -> Self {
+        Self(gains)
+    }
+}
+
 impl Law for Ibc {
     const COMPENSATION: Compensation = Compensation::Gyroscopic;
     const INTEGRATES: bool = true;
-
-    fn from_scenario(scenario: &Scenario) -> Self {
-        Self(scenario.ibc)
-    }
 
     #[inline]
     fn position(&self, e: f64, de: f64, integral: f64) -> (f64, f64) {

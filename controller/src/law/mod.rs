@@ -10,6 +10,11 @@
 //! channel's integrator is frozen in force mode.
 
 use amsim_plant::maths;
+// The table first: the macros it defines are used (by textual scope) in this module, in the
+// modules declared after it and, through `#[macro_use] pub mod law;`, in the crate.
+#[macro_use]
+mod table;
+pub mod bracket;
 pub mod inversion;
 pub mod param;
 pub mod registry;
@@ -17,7 +22,8 @@ pub mod surface;
 
 /// Declares the law modules `law/<name>.rs` of the table.
 macro_rules! declare_law_modules {
-    (() $($name:ident : $V:ident => $law:ty, $label:literal, $descr:literal $(, gains $G:ty)?;)*) => {
+    (() $($name:ident : $V:ident => $law:ty, $label:literal, $descr:literal,
+      new($s:ident) $new:expr $(, gains $G:ty)?;)*) => {
         $(
             #[doc = concat!($label, ": ", $descr, ".")]
             pub mod $name;
@@ -25,45 +31,17 @@ macro_rules! declare_law_modules {
     };
 }
 
-crate::for_each_law!(declare_law_modules);
+for_each_law!(declare_law_modules);
 
 use crate::options::{DesiredRate, ForceFeedback, Options, U4Scaling};
 use crate::scenario::Scenario;
 use crate::signals::{Command, Estimates, LawDiagnostics, Measurement, ReferenceSample};
 use crate::trig::AttitudeTrig;
 use amsim_plant::PlantParams;
+pub use bracket::{Compensation, Law};
 use inversion::{desired_angles, force_pitch, force_pitch_rate};
 use registry::LawSet;
 pub use registry::{ControllerKind, UnknownLaw, GAIN_PARAM_COUNT};
-
-/// What a law adds to its brackets as the disturbance estimate.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Compensation {
-    /// The ESO estimates D̂/m and L̂.
-    Estimates,
-    /// No estimate in the position loop; the known gyroscopic term in place of L̂.
-    Gyroscopic,
-    /// Nothing (D̂ ≡ 0, L̂ ≡ 0).
-    Nothing,
-}
-
-/// One control law's brackets: what makes it that law. The rest of the step (virtual inputs,
-/// thrust, inversion, torques, integrators) is [`ControlLaw`]'s, shared by all.
-pub trait Law: Sized {
-    /// What the law compensates with.
-    const COMPENSATION: Compensation;
-    /// Whether the law integrates its errors ([`LawState::integral`], for `integral` below).
-    const INTEGRATES: bool;
-
-    /// The brackets for the gains and options of `scenario`.
-    fn from_scenario(scenario: &Scenario) -> Self;
-
-    /// `(v, s)` of a position channel for error `e`, error rate `de` and `integral` = ∫e.
-    fn position(&self, e: f64, de: f64, integral: f64) -> (f64, f64);
-
-    /// `(v, s)` of an attitude channel for error `e`, error rate `de` and `integral` = ∫e.
-    fn attitude(&self, e: f64, de: f64, integral: f64) -> (f64, f64);
-}
 
 /// Lower bound of `cφ cθ` in `U1 = m u_z / (cφ cθ)` (MODEL.md §5 guard).
 pub const TILT_GUARD: f64 = 1e-3;

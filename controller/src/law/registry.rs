@@ -1,102 +1,23 @@
-//! The one list of control laws. Everything that enumerates the laws derives from
-//! [`for_each_law!`](crate::for_each_law): the [`ControllerKind`] enum, [`ControllerKind::ALL`],
+//! What derives from the list of laws ([`for_each_law!`](crate::for_each_law), in
+//! `law/table.rs`) and needs the scenario: the [`ControllerKind`] enum, [`ControllerKind::ALL`],
 //! names, labels, what each law compensates and whether it integrates, the per-sample dispatch
 //! to its brackets, the law modules, the scenario's gain sections, the gain parameters and
 //! every message or text that lists the laws ([`law_text!`](crate::law_text)).
 //!
 //! Adding a law (see `docs/architecture.md`): write `law/<name>.rs` with a type implementing
-//! [`Law`] (and, if it has gains of its own, a gains struct implementing [`Gains`]), add one
-//! line below, and add its section to the embedded scenario files.
+//! [`Law`] and a constructor taking its gains and options (and, if it has gains of its own, a
+//! gains struct implementing [`Gains`]), add its entry to the table in `law/table.rs`, and add
+//! its section to the embedded scenario files.
 
+use super::bracket::{Compensation, Law};
 use super::param::{GainParamError, Gains, ParamValue, ScenarioParam};
-use super::{Compensation, Law};
 use crate::scenario::Scenario;
-
-/// Calls the macro `$callback!` with the list of laws, one entry each:
-///
-/// ```text
-/// ($($extra)*)
-/// name: Variant => LawType, "LABEL", "description" [, gains GainsType];
-/// ...
-/// ```
-///
-/// `name` is the law's lower-case name: its CLI value, CSV file stem, module (`law/<name>.rs`)
-/// and, with `gains`, its scenario section `[<name>]`. The first entry is the paper's law
-/// ([`ControllerKind::PAPER`]). `$extra` are the tokens given after the callback, in a group.
-#[macro_export]
-macro_rules! for_each_law {
-    ($($callback:ident)::+ $(, $extra:tt)*) => {
-        $($callback)::+! {
-            ($($extra)*)
-            cngftsm: Cngftsm => $crate::law::cngftsm::Cngftsm, "CNGFTSM",
-                "composite nonsingular global fast terminal sliding mode + ESO (the paper's law)",
-                gains $crate::law::cngftsm::CngftsmGains;
-            gftsm: Gftsm => $crate::law::gftsm::Gftsm, "GFTSM",
-                "nonsingular global fast terminal sliding mode without observer";
-            cnsm: Cnsm => $crate::law::cnsm::Cnsm, "CNSM",
-                "composite nonsingular terminal sliding mode + ESO",
-                gains $crate::law::cnsm::CnsmGains;
-            cpid: Cpid => $crate::law::cpid::Cpid, "CPID",
-                "composite PID + ESO",
-                gains $crate::law::cpid::CpidGains;
-            ibc: Ibc => $crate::law::ibc::Ibc, "IBC",
-                "integral backstepping",
-                gains $crate::law::ibc::IbcGains;
-        }
-    };
-}
-
-/// A string literal listing the laws, for texts that must be constants (`concat!` works on it):
-///
-/// - `law_text!(names, ", ")`: every name, `"cngftsm, gftsm, …"`;
-/// - `law_text!(labels, ", ")`: every label, `"CNGFTSM, GFTSM, …"`;
-/// - `law_text!(paper_name)`, `law_text!(paper_label)`: the paper's law;
-/// - `law_text!(other_names, ", ")`, `law_text!(other_labels, ", ")`: every law but the paper's.
-#[macro_export]
-macro_rules! law_text {
-    ($what:ident) => {
-        $crate::for_each_law!($crate::__law_text, $what, "")
-    };
-    ($what:ident, $sep:literal) => {
-        $crate::for_each_law!($crate::__law_text, $what, $sep)
-    };
-}
-
-/// The callback of [`law_text!`](crate::law_text) (not for direct use).
-#[doc(hidden)]
-#[macro_export]
-macro_rules! __law_text {
-    (($what:ident $sep:literal)
-     $pname:ident : $PV:ident => $plaw:ty, $plabel:literal, $pdescr:literal $(, gains $PG:ty)?;
-     $($name:ident : $V:ident => $law:ty, $label:literal, $descr:literal $(, gains $G:ty)?;)*) => {
-        $crate::__law_text!(@$what $sep; $pname $plabel; $($name $label;)*)
-    };
-    (@names $sep:literal; $pname:ident $plabel:literal; $($name:ident $label:literal;)*) => {
-        concat!(stringify!($pname) $(, $sep, stringify!($name))*)
-    };
-    (@labels $sep:literal; $pname:ident $plabel:literal; $($name:ident $label:literal;)*) => {
-        concat!($plabel $(, $sep, $label)*)
-    };
-    (@paper_name $sep:literal; $pname:ident $plabel:literal; $($name:ident $label:literal;)*) => {
-        stringify!($pname)
-    };
-    (@paper_label $sep:literal; $pname:ident $plabel:literal; $($name:ident $label:literal;)*) => {
-        $plabel
-    };
-    (@other_names $sep:literal; $pname:ident $plabel:literal;
-     $first:ident $flabel:literal; $($name:ident $label:literal;)*) => {
-        concat!(stringify!($first) $(, $sep, stringify!($name))*)
-    };
-    (@other_labels $sep:literal; $pname:ident $plabel:literal;
-     $first:ident $flabel:literal; $($name:ident $label:literal;)*) => {
-        concat!($flabel $(, $sep, $label)*)
-    };
-}
 
 /// Generates [`ControllerKind`], its per-law facts and [`LawSet`] from the table.
 macro_rules! define_laws {
     (()
-     $($name:ident : $V:ident => $law:ty, $label:literal, $descr:literal $(, gains $G:ty)?;)*) => {
+     $($name:ident : $V:ident => $law:ty, $label:literal, $descr:literal,
+       new($s:ident) $new:expr $(, gains $G:ty)?;)*) => {
         /// Which control law.
         ///
         /// Serialized as its [name](ControllerKind::name); parsed case-insensitively.
@@ -170,7 +91,10 @@ macro_rules! define_laws {
             /// Every law's brackets for `scenario`.
             pub(crate) fn from_scenario(scenario: &Scenario) -> Self {
                 Self {
-                    $($name: <$law as Law>::from_scenario(scenario),)*
+                    $($name: {
+                        let $s: &Scenario = scenario;
+                        $new
+                    },)*
                 }
             }
 
@@ -235,7 +159,7 @@ macro_rules! define_laws {
     };
 }
 
-crate::for_each_law!(define_laws);
+for_each_law!(define_laws);
 
 impl ControllerKind {
     /// The paper's law (the default of every command).
@@ -271,7 +195,7 @@ impl std::fmt::Display for ControllerKind {
 
 /// A name that is not a law's.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("unknown controller {0:?} (one of {list})", list = crate::law_text!(names, ", "))]
+#[error("unknown controller {0:?} (one of {list})", list = law_text!(names, ", "))]
 pub struct UnknownLaw(pub String);
 
 impl std::str::FromStr for ControllerKind {
