@@ -1,6 +1,6 @@
 //! A control law is named only in the files it owns, so a sixth law touches at most four product
 //! files: its module `controller/src/law/<name>.rs` (brackets, gains and their parameter table),
-//! the registration line in `controller/src/law/registry.rs`, and its section in the embedded
+//! the table entry in `controller/src/law/table.rs`, and its section in the embedded
 //! scenario files `controller/scenarios/*.toml` (docs/architecture.md, "How to add a control
 //! law"). Everything else (enum, CLI values, FMU parameters and texts, plot colours, scenario
 //! sections) derives from the table.
@@ -27,8 +27,8 @@ const PRODUCT_DIRS: &[&str] = &[
     "xtask/src",
 ];
 
-/// The one file every law is registered in.
-const REGISTRY: &str = "controller/src/law/registry.rs";
+/// The one file every law is registered in (the law table).
+const REGISTRY: &str = "controller/src/law/table.rs";
 
 /// Frozen records that name laws on purpose: the parameter order of the controller FMU's v1
 /// state blob, which must never change (old blobs are upgraded from it).

@@ -163,7 +163,7 @@ for_each_law!(define_laws);
 
 impl ControllerKind {
     /// The paper's law (the default of every command).
-    pub const PAPER: Self = Self::Cngftsm;
+    pub const PAPER: Self = Self::ALL[0];
 
     /// The law called `name`, case-insensitively.
     pub fn from_name(name: &str) -> Option<Self> {
