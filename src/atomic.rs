@@ -134,13 +134,9 @@ pub fn sweep_stale_temporaries(dir: &Path) -> Vec<String> {
     };
     for e in entries.flatten() {
         let name = e.file_name().to_string_lossy().into_owned();
-        match temp_owner(&name) {
-            Some(pid) if pid != me && !alive(pid) => {
-                if std::fs::remove_file(e.path()).is_ok() {
-                    removed.push(name);
-                }
-            }
-            _ => {}
+        let stale = temp_owner(&name).is_some_and(|pid| pid != me && !alive(pid));
+        if stale && std::fs::remove_file(e.path()).is_ok() {
+            removed.push(name);
         }
     }
     removed.sort();

@@ -6,7 +6,6 @@ use super::stats::percentiles;
 use super::{SweepConfig, TrialResult};
 use amsim_controller::ControllerKind;
 use std::fmt::Write as _;
-use std::io::Write as _;
 use std::path::Path;
 
 /// Header of `sweep.csv`.
