@@ -3,8 +3,10 @@
 //! Every law computes per-channel brackets `v`; they share the virtual inputs, the thrust
 //! `U1 = m u_z / (cφ cθ)`, the desired-angle inversion and the torque map (eq. 25), which
 //! [`ControlLaw`] implements once. What differs per law is its brackets and gains (one module
-//! each, a type implementing [`Law`]), what it compensates ([`Compensation`]) and whether it
-//! integrates; the list of laws is [`registry`].
+//! each, a type implementing [`Law`], built from its own gains and options), what it
+//! compensates ([`Compensation`]) and whether it integrates. The list of laws is the table of
+//! `law/table.rs` ([`for_each_law!`](crate::for_each_law)); [`registry`] expands it into
+//! [`ControllerKind`] and builds every law from a scenario.
 //!
 //! Integrators are advanced after the command is computed, `I_{k+1} = I_k + h e_k`; the x
 //! channel's integrator is frozen in force mode.

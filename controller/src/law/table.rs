@@ -6,8 +6,8 @@
 //! declared first, with `#[macro_use]`); other crates call them by path
 //! (`amsim_controller::law_text!`).
 //!
-//! The table names each law's module and how to build it from a scenario; it is the only code
-//! that does both, so no law module depends on the scenario (no module cycle).
+//! The table names each law's module and how to build it from a scenario (expanded by
+//! [`super::registry`]), so no law module depends on the scenario (no module cycle).
 
 /// Calls the macro `$callback!` with the list of laws, one entry each:
 ///
