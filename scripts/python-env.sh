@@ -5,7 +5,8 @@
 # example's plot) and hyperqueue (its embedded server and worker run the sweep's HyperQueue
 # recipe in tests/cluster.rs), ziglang (zig as the linker of `cargo xtask fmu`, through
 # cargo-zigbuild, so the FMU libraries need only glibc 2.17) and iceoryx2 (the Python binding
-# the IPC examples and python/amsim_ipc.py use to join an `amsim run`, tests/ipc_open.rs).
+# the IPC examples and python/amsim_ipc.py use to join an `amsim run`, tests/ipc_open.rs) and
+# pythonfmu (a third-party FMU exporter: tests/fmu_import.rs flies a PD law it packages).
 # Re-running it only installs what is missing or pinned differently.
 set -euo pipefail
 
@@ -21,6 +22,7 @@ pins=(
   "hyperqueue==0.27.0"
   "ziglang==0.17.1"
   "iceoryx2==0.10.0"
+  "pythonfmu==0.7.0"
 )
 
 if [ ! -x "$venv/bin/python" ]; then

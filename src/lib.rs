@@ -6,6 +6,10 @@
 pub mod atomic;
 pub mod bench_cli;
 pub mod csv;
+pub mod fmu_cli;
+pub mod fmu_loop;
+pub mod fmu_side;
+pub mod fmu_signals;
 pub mod ipc_cli;
 pub mod law_arg;
 pub mod plot_decimate;

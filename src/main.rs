@@ -92,10 +92,22 @@ struct RunArgs {
     /// every row.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
     csv_every: Option<u64>,
+    #[command(flatten)]
+    fmu: amsim::fmu_cli::FmuArgs,
 }
 
-fn run_study(args: &RunArgs, kinds: &[ControllerKind]) -> Result<ExitCode> {
+/// `compare` runs every law (and the controller FMU, if given); `simulate` runs one: the
+/// controller FMU if given, else the law.
+fn run_study(args: &RunArgs, kinds: &[ControllerKind], simulate: bool) -> Result<ExitCode> {
     let sc = scenario_source::load(args.scenario.as_deref(), &args.overrides)?;
+    let fmus = amsim::fmu_cli::prepare(&args.fmu, &sc.scenario)?;
+    let mut runs: Vec<study::RunKind> = Vec::new();
+    if !(simulate && fmus.controller.is_some()) {
+        runs.extend(kinds.iter().map(|&k| study::RunKind::Law(k)));
+    }
+    if fmus.controller.is_some() {
+        runs.push(study::RunKind::ControllerFmu);
+    }
     let opts = study::Options {
         csv: if args.no_csv {
             study::CsvRows::None
@@ -104,7 +116,7 @@ fn run_study(args: &RunArgs, kinds: &[ControllerKind]) -> Result<ExitCode> {
         },
         plots: true,
     };
-    let written = study::run(&args.out, &sc, kinds, &opts)?;
+    let written = study::run_with(&args.out, &sc, &runs, &fmus.as_study(), &opts)?;
     let t = &written.timings;
     tracing::info!(
         loops_s = t.loops,
@@ -117,7 +129,7 @@ fn run_study(args: &RunArgs, kinds: &[ControllerKind]) -> Result<ExitCode> {
     for o in &written.outcomes {
         if o.tilt_guard_hits > 0 {
             tracing::warn!(
-                controller = o.kind.name(),
+                controller = o.name.as_str(),
                 hits = o.tilt_guard_hits,
                 "cos(phi)cos(theta) fell below the 1e-3 guard"
             );
@@ -138,15 +150,22 @@ fn run_study(args: &RunArgs, kinds: &[ControllerKind]) -> Result<ExitCode> {
     let diverged: Vec<_> = written
         .outcomes
         .iter()
-        .filter_map(|o| o.divergence.as_ref().map(|d| (o.kind, d)))
+        .filter_map(|o| o.divergence.as_ref().map(|d| (&o.label, d)))
         .collect();
-    for (kind, d) in &diverged {
-        eprintln!(
-            "error: {} {d}; the rows up to then are written",
-            kind.label()
-        );
+    for (label, d) in &diverged {
+        eprintln!("error: {label} {d}; the rows up to then are written");
     }
-    Ok(if diverged.is_empty() {
+    let failed: Vec<_> = written
+        .outcomes
+        .iter()
+        .filter_map(|o| o.fmu_error.as_ref().map(|e| (&o.label, o.rows, e)))
+        .collect();
+    for (label, rows, e) in &failed {
+        eprintln!("error: run {label} stopped after {rows} rows: {e}; the rows up to then are written");
+    }
+    Ok(if !failed.is_empty() {
+        ExitCode::FAILURE
+    } else if diverged.is_empty() {
         ExitCode::SUCCESS
     } else {
         ExitCode::from(3)
@@ -182,8 +201,8 @@ fn main() -> ExitCode {
         }
     };
     let result = match cli.command.unwrap_or(Command::Compare(cli.compare)) {
-        Command::Compare(args) => run_study(&args, &ControllerKind::ALL),
-        Command::Simulate { controller, run } => run_study(&run, &[controller]),
+        Command::Compare(args) => run_study(&args, &ControllerKind::ALL, false),
+        Command::Simulate { controller, run } => run_study(&run, &[controller], true),
         Command::Sweep(cmd) => amsim::sweep::command::run(&cmd),
         Command::Run(cmd) => amsim::ipc_cli::run(&cmd),
         Command::Node(cmd) => amsim::ipc_cli::node(&cmd),

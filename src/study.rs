@@ -13,6 +13,8 @@
 
 use crate::atomic::{self, OutLock};
 use crate::csv::CsvStream;
+use crate::fmu_loop::{FmuLoop, StepResult};
+use crate::fmu_side::PreparedFmu;
 use crate::plot_decimate::Decimator;
 use crate::scenario_source::LoadedScenario;
 use crate::table;
@@ -66,14 +68,37 @@ pub struct Timings {
     pub plots: f64,
 }
 
+/// One run of a study: a law of amsim's, or the controller FMU.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RunKind {
+    /// amsim's observer and this law.
+    Law(ControllerKind),
+    /// The controller FMU of [`Fmus::controller`].
+    ControllerFmu,
+}
+
+/// The imported FMUs of a study (docs/fmu-import.md).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Fmus<'a> {
+    /// The controller FMU ([`RunKind::ControllerFmu`] runs it).
+    pub controller: Option<&'a PreparedFmu>,
+    /// The plant FMU: every run flies it instead of amsim's plant.
+    pub plant: Option<&'a PreparedFmu>,
+}
+
 /// One finished run.
 pub struct Outcome {
-    /// Which law.
-    pub kind: ControllerKind,
+    /// The run's name: the CSV's stem and its key in `metrics.json` (the law's name, or the
+    /// controller FMU's `modelName` made file-safe).
+    pub name: String,
+    /// Its label in the table and the plots (the law's, or the FMU's `modelName`).
+    pub label: String,
     /// Rows produced.
     pub rows: u64,
     /// Set if the run stopped early.
     pub divergence: Option<Divergence>,
+    /// Set if an FMU call failed (the run stopped there; its rows so far are written).
+    pub fmu_error: Option<String>,
     /// Samples that hit the `cφ cθ` guard.
     pub tilt_guard_hits: u64,
     /// Metrics of the run.
@@ -102,24 +127,19 @@ pub struct Written {
 /// separator) with a margin; a cell is at most [`crate::csv::MAX_CELL_BYTES`].
 pub const ESTIMATED_CELL_BYTES: u64 = 20;
 
-/// Estimated size of the CSVs of `kinds` on `sc` with `rows`, bytes.
-pub fn estimated_csv_bytes(sc: &LoadedScenario, kinds: &[ControllerKind], rows: CsvRows) -> u64 {
+/// Estimated size of the CSVs of `runs` runs on `sc` with `rows`, bytes.
+pub fn estimated_csv_bytes(sc: &LoadedScenario, runs: usize, rows: CsvRows) -> u64 {
     let n = match rows {
         CsvRows::None => return 0,
         CsvRows::Every(n) => (sc.scenario.intervals() + 1).div_ceil(n.max(1)),
     };
     let per_row = NUM_COLUMNS as u64 * ESTIMATED_CELL_BYTES;
-    n.saturating_mul(per_row).saturating_mul(kinds.len() as u64)
+    n.saturating_mul(per_row).saturating_mul(runs as u64)
 }
 
 /// Refuse a run whose CSVs would not fit in the free space of `out`.
-fn check_space(
-    out: &Path,
-    sc: &LoadedScenario,
-    kinds: &[ControllerKind],
-    o: &Options,
-) -> Result<()> {
-    let need = estimated_csv_bytes(sc, kinds, o.csv);
+fn check_space(out: &Path, sc: &LoadedScenario, runs: usize, o: &Options) -> Result<()> {
+    let need = estimated_csv_bytes(sc, runs, o.csv);
     if need == 0 {
         return Ok(());
     }
@@ -130,7 +150,7 @@ fn check_space(
         bail!(
             "the CSV{} of this run would take about {} MB but {} has {} MB free; write none \
              with --no-csv, or every N-th row with --csv-every N (e.g. --csv-every {every})",
-            if kinds.len() > 1 { "s" } else { "" },
+            if runs > 1 { "s" } else { "" },
             need / 1_000_000,
             out.display(),
             free / 1_000_000
@@ -139,16 +159,93 @@ fn check_space(
     Ok(())
 }
 
-/// One controller: the loop with its row consumers.
-fn run_one(sc: &LoadedScenario, kind: ControllerKind, out: &Path, opts: &Options) -> Outcome {
+/// What a row source gives the consumers of [`run_one`].
+enum Next {
+    Row(Sample),
+    Last(Sample, Stopped),
+    Failed(Stopped),
+    Done,
+}
+
+/// Why a run stopped early.
+enum Stopped {
+    Diverged(Divergence),
+    Fmu(String),
+}
+
+/// One run: its loop with the row consumers.
+fn run_one(
+    sc: &LoadedScenario,
+    run: RunKind,
+    name: &str,
+    label: &str,
+    fmus: &Fmus<'_>,
+    out: &Path,
+    opts: &Options,
+) -> Outcome {
     let started = Instant::now();
+    let s = &sc.scenario;
+    let kind = match run {
+        RunKind::Law(k) => k,
+        RunKind::ControllerFmu => ControllerKind::PAPER,
+    };
+    let controller_fmu = match run {
+        RunKind::ControllerFmu => fmus.controller,
+        RunKind::Law(_) => None,
+    };
+    if controller_fmu.is_none() && fmus.plant.is_none() {
+        // amsim's loop alone.
+        let mut cl = ClosedLoop::new(s, kind);
+        let rows = cl.rows();
+        let mut outcome = consume(sc, name, label, rows, out, opts, || match cl.step_logged() {
+            None => Next::Done,
+            Some((row, Ok(()))) => Next::Row(row),
+            Some((row, Err(d))) => Next::Last(row, Stopped::Diverged(d)),
+        });
+        outcome.tilt_guard_hits = cl.controller.law().snapshot().tilt_guard_hits;
+        outcome.loop_seconds = started.elapsed().as_secs_f64();
+        return outcome;
+    }
+    let stop = |e: crate::fmu_loop::Stop| match e {
+        crate::fmu_loop::Stop::Diverged(d) => Stopped::Diverged(d),
+        crate::fmu_loop::Stop::Fmu(e) => Stopped::Fmu(e.to_string()),
+    };
+    let mut outcome = match FmuLoop::new(s, kind, controller_fmu, fmus.plant) {
+        Ok(mut l) => {
+            let rows = l.rows();
+            let mut o = consume(sc, name, label, rows, out, opts, || match l.step_logged() {
+                StepResult::Done => Next::Done,
+                StepResult::Row(row) => Next::Row(row),
+                StepResult::LastRow(row, e) => Next::Last(row, stop(e)),
+                StepResult::Failed(e) => Next::Failed(stop(e)),
+            });
+            o.tilt_guard_hits = l.tilt_guard_hits();
+            o
+        }
+        Err(e) => consume(sc, name, label, 1, out, opts, || {
+            Next::Failed(Stopped::Fmu(e.to_string()))
+        }),
+    };
+    outcome.loop_seconds = started.elapsed().as_secs_f64();
+    outcome
+}
+
+/// Feed the rows of `next` to the metrics, the plot decimation and the CSV writer.
+fn consume(
+    sc: &LoadedScenario,
+    name: &str,
+    label: &str,
+    expected_rows: u64,
+    out: &Path,
+    opts: &Options,
+    mut next: impl FnMut() -> Next,
+) -> Outcome {
     let s = &sc.scenario;
     // The set-point at t = 0 (the paper's constant one; a phased reference's first phase).
     let ref_pos = s.reference.at(0.0).pos;
-    let mut cl = ClosedLoop::new(s, kind);
     let mut metrics = MetricsStream::new(&s.metrics, ref_pos, s.simulation.h);
-    let mut decimator = Decimator::new(cl.rows());
-    let path = out.join(format!("{}.csv", kind.name()));
+    let mut decimator = Decimator::new(expected_rows);
+    let path = out.join(format!("{name}.csv"));
     let (mut stream, mut csv_result, every) = match opts.csv {
         CsvRows::None => (None, None, 0),
         CsvRows::Every(n) => match CsvStream::create(&path) {
@@ -158,7 +255,20 @@ fn run_one(sc: &LoadedScenario, kind: ControllerKind, out: &Path, opts: &Options
     };
     let mut rows = 0u64;
     let mut divergence = None;
-    while let Some((row, outcome)) = cl.step_logged() {
+    let mut fmu_error = None;
+    loop {
+        let (row, stopped) = match next() {
+            Next::Done => break,
+            Next::Row(row) => (row, None),
+            Next::Last(row, why) => (row, Some(why)),
+            Next::Failed(why) => {
+                match why {
+                    Stopped::Diverged(d) => divergence = Some(d),
+                    Stopped::Fmu(e) => fmu_error = Some(e),
+                }
+                break;
+            }
+        };
         metrics.push(&row);
         decimator.push(&row);
         if let Some(st) = &mut stream {
@@ -170,32 +280,85 @@ fn run_one(sc: &LoadedScenario, kind: ControllerKind, out: &Path, opts: &Options
             }
         }
         rows += 1;
-        if let Err(e) = outcome {
-            divergence = Some(e);
-            break;
+        match stopped {
+            None => {}
+            Some(Stopped::Diverged(d)) => {
+                divergence = Some(d);
+                break;
+            }
+            Some(Stopped::Fmu(e)) => {
+                fmu_error = Some(e);
+                break;
+            }
         }
     }
-    let loop_seconds = started.elapsed().as_secs_f64();
     if let Some(st) = stream {
         csv_result = Some((path, st.finish()));
     }
     Outcome {
-        kind,
+        name: name.to_string(),
+        label: label.to_string(),
         rows,
         divergence,
-        tilt_guard_hits: cl.controller.law().snapshot().tilt_guard_hits,
+        fmu_error,
+        tilt_guard_hits: 0,
         metrics: metrics.finish(),
         plot_rows: decimator.finish(),
         csv: csv_result,
-        loop_seconds,
+        loop_seconds: 0.0,
     }
+}
+
+/// A file-safe name for `model` (letters, digits, `_`, `-`, `.`; others become `_`).
+fn file_safe(model: &str) -> String {
+    let s: String = model
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.') {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    if s.is_empty() || s.starts_with('.') {
+        format!("fmu_{s}")
+    } else {
+        s
+    }
+}
+
+/// The `(name, label)` of every run, names unique.
+fn names(runs: &[RunKind], fmus: &Fmus<'_>) -> Vec<(String, String)> {
+    let laws: Vec<&str> = runs
+        .iter()
+        .filter_map(|r| match r {
+            RunKind::Law(k) => Some(k.name()),
+            RunKind::ControllerFmu => None,
+        })
+        .collect();
+    runs.iter()
+        .map(|r| match r {
+            RunKind::Law(k) => (k.name().to_string(), k.label().to_string()),
+            RunKind::ControllerFmu => {
+                let model = fmus.controller.map_or("controller_fmu", |p| p.label());
+                let mut name = file_safe(model);
+                if laws.contains(&name.as_str()) {
+                    name = format!("fmu_{name}");
+                }
+                (name, model.to_string())
+            }
+        })
+        .collect()
 }
 
 #[derive(Serialize)]
 struct ControllerReport<'a> {
-    label: &'static str,
+    label: &'a str,
     rows: u64,
     diverged: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    fmu_error: Option<&'a str>,
     tilt_guard_hits: u64,
     metrics: &'a Metrics,
 }
@@ -204,7 +367,7 @@ struct ControllerReport<'a> {
 struct Report<'a> {
     amsim_version: &'static str,
     scenario: &'a str,
-    controllers: std::collections::BTreeMap<&'static str, ControllerReport<'a>>,
+    controllers: std::collections::BTreeMap<&'a str, ControllerReport<'a>>,
 }
 
 /// Lock `out`, check its free space, run every controller of `kinds` in parallel threads with
@@ -218,15 +381,33 @@ pub fn run(
     kinds: &[ControllerKind],
     opts: &Options,
 ) -> Result<Written> {
+    let runs: Vec<RunKind> = kinds.iter().map(|&k| RunKind::Law(k)).collect();
+    run_with(out, sc, &runs, &Fmus::default(), opts)
+}
+
+/// [`run`] with imported FMUs: `runs` may include the controller FMU, and a plant FMU replaces
+/// amsim's plant in every run. An FMU that fails stops only its run (reported in
+/// [`Outcome::fmu_error`]).
+pub fn run_with(
+    out: &Path,
+    sc: &LoadedScenario,
+    runs: &[RunKind],
+    fmus: &Fmus<'_>,
+    opts: &Options,
+) -> Result<Written> {
     std::fs::create_dir_all(out)
         .with_context(|| format!("cannot create output directory {}", out.display()))?;
     let _lock = OutLock::acquire(out)?;
-    check_space(out, sc, kinds, opts)?;
+    check_space(out, sc, runs.len(), opts)?;
     let started = Instant::now();
+    let names = names(runs, fmus);
     let outcomes: Vec<Outcome> = std::thread::scope(|scope| {
-        let handles: Vec<_> = kinds
+        let handles: Vec<_> = runs
             .iter()
-            .map(|&kind| scope.spawn(move || run_one(sc, kind, out, opts)))
+            .zip(&names)
+            .map(|(&run, (name, label))| {
+                scope.spawn(move || run_one(sc, run, name, label, fmus, out, opts))
+            })
             .collect();
         handles
             .into_iter()
@@ -257,11 +438,12 @@ pub fn run(
             .iter()
             .map(|o| {
                 (
-                    o.kind.name(),
+                    o.name.as_str(),
                     ControllerReport {
-                        label: o.kind.label(),
+                        label: &o.label,
                         rows: o.rows,
                         diverged: o.divergence.as_ref().map(ToString::to_string),
+                        fmu_error: o.fmu_error.as_deref(),
                         tilt_guard_hits: o.tilt_guard_hits,
                         metrics: &o.metrics,
                     },
@@ -283,9 +465,13 @@ pub fn run(
     let rows: Vec<table::Row<'_>> = outcomes
         .iter()
         .map(|o| table::Row {
-            label: o.kind.label(),
+            label: &o.label,
             metrics: &o.metrics,
-            diverged: o.divergence.as_ref().map(ToString::to_string),
+            diverged: o
+                .divergence
+                .as_ref()
+                .map(ToString::to_string)
+                .or_else(|| o.fmu_error.clone()),
         })
         .collect();
     let table = table::render(&rows, sc.scenario.reference.phases.is_empty());
@@ -320,7 +506,7 @@ fn write_plots(out: &Path, sc: &LoadedScenario, outcomes: &[Outcome]) -> Vec<(Pa
     let runs: Vec<crate::plots::Run<'_>> = outcomes
         .iter()
         .map(|o| crate::plots::Run {
-            label: o.kind.label(),
+            label: &o.label,
             rows: &o.plot_rows,
         })
         .collect();

@@ -3,6 +3,7 @@
 
 #![allow(dead_code)]
 
+pub mod fmus;
 pub mod ipc;
 
 use std::ffi::OsStr;
