@@ -127,8 +127,8 @@ fn pd(row: &[f64], col: &dyn Fn(&str) -> usize, kp_pos: f64) -> [f64; 4] {
     let ax = kp_pos * (0.0 - v("x")) - kd_pos * v("vx");
     let ay = kp_pos * (1.0 - v("y")) - kd_pos * v("vy");
     let az = kp_pos * (1.0 - v("z")) - kd_pos * v("vz");
-    let theta_d = (ax / g).clamp(-0.5, 0.5);
-    let phi_d = (-ay / g).clamp(-0.5, 0.5);
+    let theta_d = (ax / g).clamp(-0.8, 0.8);
+    let phi_d = (-ay / g).clamp(-0.8, 0.8);
     [
         m * (g + az) / (v("phi").cos() * v("theta").cos()),
         ix / l * (kp_att * (phi_d - v("phi")) - kd_att * v("p")),
@@ -156,20 +156,24 @@ fn pythonfmu_pd(dir: &Path) -> PathBuf {
 fn a_pd_law_exported_by_pythonfmu_flies_in_simulate() {
     let dir = temp_dir("fmu-import", "pythonfmu");
     let pd_fmu = pythonfmu_pd(&dir);
-    let o = run(
-        &dir,
-        &[
-            "simulate",
-            "-o",
-            "p",
-            "--controller-fmu",
-            path(&pd_fmu),
-            "--fmu-param",
-            "kp_pos=6",
-            "--set",
-            "simulation.duration=3",
-        ],
-    );
+    // The paper's take-off without its wind (a PD law has no disturbance rejection).
+    let mut args: Vec<String> = [
+        "simulate",
+        "-o",
+        "p",
+        "--controller-fmu",
+        path(&pd_fmu),
+        "--fmu-param",
+        "kp_pos=6",
+        "--set",
+        "simulation.duration=3",
+    ]
+    .map(String::from)
+    .to_vec();
+    for c in ["x", "y", "z", "phi", "theta", "psi"] {
+        args.extend(["--set".to_string(), format!("disturbance.{c}=[]")]);
+    }
+    let o = run(&dir, &args.iter().map(String::as_str).collect::<Vec<_>>());
     ok(&o, "simulate with the pythonfmu PD law");
     let text = std::fs::read_to_string(dir.join("p/PdController.csv")).unwrap();
     let mut lines = text.lines();
@@ -188,9 +192,11 @@ fn a_pd_law_exported_by_pythonfmu_flies_in_simulate() {
             assert!((got - w).abs() <= 1e-9 * (1.0 + w.abs()), "row {k} U{}: {got} vs {w}", i + 1);
         }
     }
-    // It flies: climbs towards z_d = 1 against the paper's wind and stays bounded.
+    // It flies: at (0, 1, 1) within 1 cm after 3 s.
     let last = rows.last().unwrap();
-    assert!(last[col("z")] > 0.2 && last[col("z")] < 2.0, "z = {}", last[col("z")]);
+    for (c, want) in [("x", 0.0), ("y", 1.0), ("z", 1.0)] {
+        assert!((last[col(c)] - want).abs() < 0.01, "{c} = {}", last[col(c)]);
+    }
     // Diagnostics it does not give are NaN, not made up.
     assert!(last[col("Dhat_x_m")].is_nan());
 }
@@ -232,7 +238,7 @@ fn bad_fmus_are_refused_with_what_is_wrong() {
     assert!(e.contains("is not an FMU: the archive has no modelDescription.xml"), "{e}");
     // No linux64 binary.
     let nobin = edited(&dir, "nobin.fmu", |n, b| {
-        (!n.starts_with("binaries/linux64/")).then(|| (n.replace("linux64", "win64"), b))
+        Some((n.replace("binaries/linux64/", "binaries/win64/").replace(".so", ".dll"), b))
     });
     let e = refused(&dir, &nobin, "controller");
     assert!(
@@ -275,7 +281,7 @@ fn wiring_problems_are_listed_together_before_anything_runs() {
     assert!(e.contains("FMU `amsim_controller` cannot be used ("), "{e}");
     assert!(e.contains("input `x` (Real) is not connected: no signal `x` (signals: U1, U2, U3, U4)"), "{e}");
     assert!(e.contains("input `force_mode` (Boolean) is not connected"), "{e}");
-    assert!(e.contains("missing output `theta` (Real)"), "{e}");
+    assert!(e.contains("`theta` is an input, not an output (`theta` must come from an output)"), "{e}");
     // Bad maps and parameters are in the same message.
     let o = run(
         &dir,

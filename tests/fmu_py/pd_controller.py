@@ -42,8 +42,8 @@ class PdController(Fmi2Slave):
         ax = self.kp_pos * (self.x_d - self.x) - self.kd_pos * self.vx
         ay = self.kp_pos * (self.y_d - self.y) - self.kd_pos * self.vy
         az = self.kp_pos * (self.z_d - self.z) - self.kd_pos * self.vz
-        theta_d = max(-0.5, min(0.5, ax / G))
-        phi_d = max(-0.5, min(0.5, -ay / G))
+        theta_d = max(-0.8, min(0.8, ax / G))
+        phi_d = max(-0.8, min(0.8, -ay / G))
         u1 = M * (G + az) / (math.cos(self.phi) * math.cos(self.theta))
         u2 = IX / L * (self.kp_att * (phi_d - self.phi) - self.kd_att * self.p)
         u3 = IY / L * (self.kp_att * (theta_d - self.theta) - self.kd_att * self.q)

@@ -132,7 +132,7 @@ fn load(lib_path: &Path, model: &str) -> Result<libloading::Library, ImportError
     };
     let bytes = std::fs::read(lib_path).unwrap_or_default();
     let has = |needle: &[u8]| bytes.windows(needle.len()).any(|w| w == needle);
-    if has(b"Py_Initialize") && !has(b"libpython") {
+    if has(b"Py_Initialize") && !has(b"libpython3") {
         load_libpython(model)?;
     }
     // SAFETY: loading a library runs its initialisers; an FMU's library is code the user chose

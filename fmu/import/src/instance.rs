@@ -3,6 +3,7 @@
 //! anything else is an [`ImportError::Call`] naming the FMU and the call, with the FMU's last
 //! logged error message.
 
+use crate::crash::{self, Guard, Note};
 use crate::error::ImportError;
 use crate::fmu::Fmu;
 use crate::logger::{self, LogEnv};
@@ -55,6 +56,7 @@ pub struct Instance {
     // Both are read by the FMU through pointers until `fmi2FreeInstance`.
     _callbacks: Box<Fmi2CallbackFunctions>,
     env: Box<LogEnv>,
+    note: Note,
 }
 
 // SAFETY: an FMI 2.0 instance may be used from any thread as long as one thread at a time calls
@@ -77,6 +79,8 @@ impl Instance {
         let guid = cstr(&d.guid, "the guid")?;
         let resources = cstr(&fmu.resource_uri(), "the resource location")?;
         let env = Box::new(LogEnv::new(&model));
+        let note = Note::new(&model);
+        crash::install();
         let callbacks = Box::new(Fmi2CallbackFunctions {
             logger: logger::callback(),
             allocate_memory: Some(allocate),
@@ -86,6 +90,7 @@ impl Instance {
         });
         // SAFETY: every pointer is a live NUL-terminated string or the boxed callbacks, which
         // outlive the instance (they are freed after fmi2FreeInstance in drop).
+        let guard = Guard::enter(&note, "fmi2Instantiate");
         let c = unsafe {
             (fmu.api().instantiate)(
                 name_c.as_ptr(),
@@ -97,6 +102,7 @@ impl Instance {
                 FMI2_TRUE,
             )
         };
+        drop(guard);
         if c.is_null() {
             return Err(ImportError::Instantiate {
                 model,
@@ -109,6 +115,7 @@ impl Instance {
             phase: Phase::Instantiated,
             _callbacks: callbacks,
             env,
+            note,
         })
     }
 
@@ -136,11 +143,15 @@ impl Instance {
 
     /// `fmi2SetupExperiment` (no tolerance, no stop time) then `fmi2EnterInitializationMode`.
     pub fn enter_initialization(&mut self, start: f64) -> Result<(), ImportError> {
+        let guard = Guard::enter(&self.note, "fmi2SetupExperiment");
         // SAFETY: `c` is a live instance of this library.
         let s = unsafe { (self.fmu.api().setup_experiment)(self.c, FMI2_FALSE, 0.0, start, FMI2_FALSE, 0.0) };
+        drop(guard);
         self.check(s, |_| format!("fmi2SetupExperiment(startTime = {start})"))?;
+        let guard = Guard::enter(&self.note, "fmi2EnterInitializationMode");
         // SAFETY: as above.
         let s = unsafe { (self.fmu.api().enter_initialization_mode)(self.c) };
+        drop(guard);
         self.check(s, |_| "fmi2EnterInitializationMode".into())?;
         self.phase = Phase::Initializing;
         Ok(())
@@ -148,8 +159,10 @@ impl Instance {
 
     /// `fmi2ExitInitializationMode`.
     pub fn exit_initialization(&mut self) -> Result<(), ImportError> {
+        let guard = Guard::enter(&self.note, "fmi2ExitInitializationMode");
         // SAFETY: `c` is a live instance of this library.
         let s = unsafe { (self.fmu.api().exit_initialization_mode)(self.c) };
+        drop(guard);
         self.check(s, |_| "fmi2ExitInitializationMode".into())?;
         self.phase = Phase::Stepping;
         Ok(())
@@ -172,32 +185,40 @@ impl Instance {
     /// `fmi2SetReal`.
     pub fn set_real(&mut self, vrs: &[Fmi2ValueReference], values: &[f64]) -> Result<(), ImportError> {
         assert_eq!(vrs.len(), values.len(), "one value per reference");
+        let guard = Guard::enter(&self.note, "fmi2SetReal");
         // SAFETY: both slices hold `vrs.len()` elements; the FMU only reads the values.
         let s = unsafe { (self.fmu.api().set_real)(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr() as *mut f64) };
+        drop(guard);
         self.check(s, |me| format!("fmi2SetReal({})", me.names(vrs)))
     }
 
     /// `fmi2GetReal`.
     pub fn get_real(&mut self, vrs: &[Fmi2ValueReference], values: &mut [f64]) -> Result<(), ImportError> {
         assert_eq!(vrs.len(), values.len(), "one value per reference");
+        let guard = Guard::enter(&self.note, "fmi2GetReal");
         // SAFETY: both slices hold `vrs.len()` elements; the FMU writes the values.
         let s = unsafe { (self.fmu.api().get_real)(self.c, vrs.as_ptr(), vrs.len(), values.as_mut_ptr()) };
+        drop(guard);
         self.check(s, |me| format!("fmi2GetReal({})", me.names(vrs)))
     }
 
     /// `fmi2SetInteger`.
     pub fn set_integer(&mut self, vrs: &[Fmi2ValueReference], values: &[i32]) -> Result<(), ImportError> {
         assert_eq!(vrs.len(), values.len(), "one value per reference");
+        let guard = Guard::enter(&self.note, "fmi2SetInteger");
         // SAFETY: both slices hold `vrs.len()` elements; the FMU only reads the values.
         let s = unsafe { (self.fmu.api().set_integer)(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr() as *mut i32) };
+        drop(guard);
         self.check(s, |me| format!("fmi2SetInteger({})", me.names(vrs)))
     }
 
     /// `fmi2GetInteger`.
     pub fn get_integer(&mut self, vrs: &[Fmi2ValueReference], values: &mut [i32]) -> Result<(), ImportError> {
         assert_eq!(vrs.len(), values.len(), "one value per reference");
+        let guard = Guard::enter(&self.note, "fmi2GetInteger");
         // SAFETY: both slices hold `vrs.len()` elements; the FMU writes the values.
         let s = unsafe { (self.fmu.api().get_integer)(self.c, vrs.as_ptr(), vrs.len(), values.as_mut_ptr()) };
+        drop(guard);
         self.check(s, |me| format!("fmi2GetInteger({})", me.names(vrs)))
     }
 
@@ -205,8 +226,10 @@ impl Instance {
     pub fn set_boolean(&mut self, vrs: &[Fmi2ValueReference], values: &[bool]) -> Result<(), ImportError> {
         assert_eq!(vrs.len(), values.len(), "one value per reference");
         let v: Vec<Fmi2Boolean> = values.iter().map(|&b| if b { FMI2_TRUE } else { FMI2_FALSE }).collect();
+        let guard = Guard::enter(&self.note, "fmi2SetBoolean");
         // SAFETY: both slices hold `vrs.len()` elements; the FMU only reads the values.
         let s = unsafe { (self.fmu.api().set_boolean)(self.c, vrs.as_ptr(), vrs.len(), v.as_ptr() as *mut Fmi2Boolean) };
+        drop(guard);
         self.check(s, |me| format!("fmi2SetBoolean({})", me.names(vrs)))
     }
 
@@ -214,8 +237,10 @@ impl Instance {
     pub fn get_boolean(&mut self, vrs: &[Fmi2ValueReference], values: &mut [bool]) -> Result<(), ImportError> {
         assert_eq!(vrs.len(), values.len(), "one value per reference");
         let mut v = vec![FMI2_FALSE; vrs.len()];
+        let guard = Guard::enter(&self.note, "fmi2GetBoolean");
         // SAFETY: both slices hold `vrs.len()` elements; the FMU writes the values.
         let s = unsafe { (self.fmu.api().get_boolean)(self.c, vrs.as_ptr(), vrs.len(), v.as_mut_ptr()) };
+        drop(guard);
         self.check(s, |me| format!("fmi2GetBoolean({})", me.names(vrs)))?;
         for (out, b) in values.iter_mut().zip(v) {
             *out = b != FMI2_FALSE;
@@ -231,15 +256,19 @@ impl Instance {
             .map(|s| CString::new(*s).unwrap_or_default())
             .collect();
         let ptrs: Vec<Fmi2String> = owned.iter().map(|s| s.as_ptr()).collect();
+        let guard = Guard::enter(&self.note, "fmi2SetString");
         // SAFETY: both slices hold `vrs.len()` elements of live NUL-terminated strings.
         let s = unsafe { (self.fmu.api().set_string)(self.c, vrs.as_ptr(), vrs.len(), ptrs.as_ptr()) };
+        drop(guard);
         self.check(s, |me| format!("fmi2SetString({})", me.names(vrs)))
     }
 
     /// `fmi2DoStep(t, h)` (no state was set back before it).
     pub fn do_step(&mut self, t: f64, h: f64) -> Result<(), ImportError> {
+        let guard = Guard::enter(&self.note, "fmi2DoStep");
         // SAFETY: `c` is a live instance of this library.
         let s = unsafe { (self.fmu.api().do_step)(self.c, t, h, FMI2_TRUE) };
+        drop(guard);
         self.check(s, |_| format!("fmi2DoStep(t = {t}, h = {h})"))
     }
 }
@@ -248,12 +277,15 @@ impl Drop for Instance {
     fn drop(&mut self) {
         let api = *self.fmu.api();
         if matches!(self.phase, Phase::Stepping) {
+            let guard = Guard::enter(&self.note, "fmi2Terminate");
             // SAFETY: `c` is a live instance of this library.
             let s = unsafe { (api.terminate)(self.c) };
+            drop(guard);
             if status_of(s) > Fmi2Status::Warning {
                 tracing::warn!(fmu = self.fmu.model_name(), "fmi2Terminate returned {}", status_of(s).name());
             }
         }
+        let _guard = Guard::enter(&self.note, "fmi2FreeInstance");
         // SAFETY: `c` came from fmi2Instantiate and is freed once; the callbacks and the
         // environment are dropped only after this call.
         unsafe { (api.free_instance)(self.c) };

@@ -10,6 +10,7 @@
 #![deny(unsafe_op_in_unsafe_fn, clippy::undocumented_unsafe_blocks)]
 
 pub mod api;
+pub mod crash;
 pub mod description;
 pub mod error;
 pub mod fmu;

@@ -170,8 +170,10 @@ pub fn wire(d: &ModelDescription, req: &Request<'_>) -> Result<Wiring, WiringErr
                 }
             }
             Some(v) if want.required => problems.push(format!(
-                "`{fmu_name}` is a {} variable, not an output (`{}` must come from an output)",
-                v.causality, want.name
+                "`{fmu_name}` is {} {}, not an output (`{}` must come from an output)",
+                if v.causality.starts_with(['a', 'e', 'i', 'o', 'u']) { "an" } else { "a" },
+                v.causality,
+                want.name
             )),
             None if want.required => problems.push(format!(
                 "missing output `{}` ({}){}",
