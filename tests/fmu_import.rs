@@ -340,3 +340,68 @@ fn an_fmu_that_fails_in_a_step_is_reported_naming_it_and_the_call() {
     assert!(e.contains("; the rows up to then are written"), "{e}");
     assert!(dir.join("f/cngftsm.csv").is_file());
 }
+
+/// A minimal FMI 2.0 CS FMU in C whose `fmi2DoStep` calls `abort()` (as a Rust FMU does when
+/// a panic cannot unwind out of `extern "C"`): outputs U1 … U4, no inputs.
+const ABORTING_FMU_C: &str = r#"
+#include <stdlib.h>
+#include <stddef.h>
+typedef void *C;
+static int instance;
+C fmi2Instantiate(const char *n, int t, const char *g, const char *r, const void *f, int v, int l) { return &instance; }
+void fmi2FreeInstance(C c) {}
+int fmi2SetupExperiment(C c, int a, double b, double s, int d, double e) { return 0; }
+int fmi2EnterInitializationMode(C c) { return 0; }
+int fmi2ExitInitializationMode(C c) { return 0; }
+int fmi2Terminate(C c) { return 0; }
+int fmi2SetReal(C c, const unsigned *vr, size_t n, const double *v) { return 0; }
+int fmi2GetReal(C c, const unsigned *vr, size_t n, double *v) { for (size_t i = 0; i < n; i++) v[i] = 1.0; return 0; }
+int fmi2SetInteger(C c, const unsigned *vr, size_t n, const int *v) { return 0; }
+int fmi2GetInteger(C c, const unsigned *vr, size_t n, int *v) { return 0; }
+int fmi2SetBoolean(C c, const unsigned *vr, size_t n, const int *v) { return 0; }
+int fmi2GetBoolean(C c, const unsigned *vr, size_t n, int *v) { return 0; }
+int fmi2SetString(C c, const unsigned *vr, size_t n, const char *const *v) { return 0; }
+int fmi2DoStep(C c, double t, double h, int x) { abort(); }
+"#;
+
+#[test]
+fn an_fmu_that_aborts_in_a_step_is_reported_naming_it_and_the_call() {
+    use std::io::Write;
+    let dir = temp_dir("fmu-import", "abort");
+    std::fs::write(dir.join("aborter.c"), ABORTING_FMU_C).unwrap();
+    let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
+    let o = std::process::Command::new(cc)
+        .args(["-shared", "-fPIC", "-o"])
+        .arg(dir.join("aborter.so"))
+        .arg(dir.join("aborter.c"))
+        .output()
+        .expect("a C compiler");
+    ok(&o, "cc");
+    let mut xml = String::from(
+        r#"<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="aborter" guid="{0}">
+  <CoSimulation modelIdentifier="aborter" canHandleVariableCommunicationStepSize="true"/>
+  <ModelVariables>"#,
+    );
+    for (i, u) in ["U1", "U2", "U3", "U4"].iter().enumerate() {
+        xml += &format!(
+            "\n    <ScalarVariable name=\"{u}\" valueReference=\"{i}\" causality=\"output\"><Real/></ScalarVariable>"
+        );
+    }
+    xml += "\n  </ModelVariables>\n</fmiModelDescription>\n";
+    let fmu_path = dir.join("aborter.fmu");
+    let mut z = zip::ZipWriter::new(std::fs::File::create(&fmu_path).unwrap());
+    let opts = zip::write::SimpleFileOptions::default();
+    z.start_file("modelDescription.xml", opts).unwrap();
+    z.write_all(xml.as_bytes()).unwrap();
+    z.start_file("binaries/linux64/aborter.so", opts).unwrap();
+    z.write_all(&std::fs::read(dir.join("aborter.so")).unwrap()).unwrap();
+    z.finish().unwrap();
+    let o = run(
+        &dir,
+        &["simulate", "-o", "a", "--controller-fmu", path(&fmu_path), "--set", "simulation.duration=1"],
+    );
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert!(e.contains("error: FMU `aborter` crashed in fmi2DoStep (SIGABRT); the run is lost"), "{e}");
+}
