@@ -321,4 +321,3 @@ pub fn parse_pair(text: &str, flag: &str) -> Result<(String, String)> {
         _ => anyhow::bail!("{flag} `{text}`: expected NAME=VALUE"),
     }
 }
-

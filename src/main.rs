@@ -161,7 +161,9 @@ fn run_study(args: &RunArgs, kinds: &[ControllerKind], simulate: bool) -> Result
         .filter_map(|o| o.fmu_error.as_ref().map(|e| (&o.label, o.rows, e)))
         .collect();
     for (label, rows, e) in &failed {
-        eprintln!("error: run {label} stopped after {rows} rows: {e}; the rows up to then are written");
+        eprintln!(
+            "error: run {label} stopped after {rows} rows: {e}; the rows up to then are written"
+        );
     }
     Ok(if !failed.is_empty() {
         ExitCode::FAILURE

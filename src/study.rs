@@ -197,10 +197,12 @@ fn run_one(
         // amsim's loop alone.
         let mut cl = ClosedLoop::new(s, kind);
         let rows = cl.rows();
-        let mut outcome = consume(sc, name, label, rows, out, opts, || match cl.step_logged() {
-            None => Next::Done,
-            Some((row, Ok(()))) => Next::Row(row),
-            Some((row, Err(d))) => Next::Last(row, Stopped::Diverged(d)),
+        let mut outcome = consume(sc, name, label, rows, out, opts, || {
+            match cl.step_logged() {
+                None => Next::Done,
+                Some((row, Ok(()))) => Next::Row(row),
+                Some((row, Err(d))) => Next::Last(row, Stopped::Diverged(d)),
+            }
         });
         outcome.tilt_guard_hits = cl.controller.law().snapshot().tilt_guard_hits;
         outcome.loop_seconds = started.elapsed().as_secs_f64();

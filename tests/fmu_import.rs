@@ -7,6 +7,7 @@
 
 mod common;
 
+use amsim_plant::maths::cos;
 use common::fmus::{fmu, python, repo_root, rewrite_zip};
 use common::{amsim, temp_dir, Scratch};
 use std::path::{Path, PathBuf};
@@ -50,17 +51,35 @@ fn our_controller_fmu_gives_the_native_csv_byte_for_byte_for_every_law() {
         ("ibc", "3"),
     ] {
         let d = format!("simulation.duration={duration}");
-        let native = simulate_csv(&dir, &format!("n_{law}"), &["-c", law, "--set", &d], &format!("{law}.csv"));
+        let native = simulate_csv(
+            &dir,
+            &format!("n_{law}"),
+            &["-c", law, "--set", &d],
+            &format!("{law}.csv"),
+        );
         let param = format!("controller={law}");
         let imported = simulate_csv(
             &dir,
             &format!("f_{law}"),
-            &["--controller-fmu", path(&ctl), "--fmu-param", &param, "--set", &d],
+            &[
+                "--controller-fmu",
+                path(&ctl),
+                "--fmu-param",
+                &param,
+                "--set",
+                &d,
+            ],
             "amsim_controller.csv",
         );
         let rows = native.iter().filter(|&&b| b == b'\n').count();
-        assert_eq!(rows as f64, 1.0 + duration.parse::<f64>().unwrap() * 1000.0 + 1.0);
-        assert!(native == imported, "{law}: the controller FMU's CSV differs from the native one");
+        assert_eq!(
+            rows as f64,
+            1.0 + duration.parse::<f64>().unwrap() * 1000.0 + 1.0
+        );
+        assert!(
+            native == imported,
+            "{law}: the controller FMU's CSV differs from the native one"
+        );
     }
 }
 
@@ -76,7 +95,10 @@ fn our_plant_fmu_gives_the_native_csv_byte_for_byte() {
         &["-c", "cngftsm", "--plant-fmu", path(&plant), "--set", d],
         "cngftsm.csv",
     );
-    assert!(native == imported, "the plant FMU's CSV differs from the native one");
+    assert!(
+        native == imported,
+        "the plant FMU's CSV differs from the native one"
+    );
     // Both FMUs at once: FMU against FMU, still the same bytes.
     let both = simulate_csv(
         &dir,
@@ -91,7 +113,10 @@ fn our_plant_fmu_gives_the_native_csv_byte_for_byte() {
         ],
         "amsim_controller.csv",
     );
-    assert!(native == both, "the FMU-against-FMU CSV differs from the native one");
+    assert!(
+        native == both,
+        "the FMU-against-FMU CSV differs from the native one"
+    );
 }
 
 #[test]
@@ -100,7 +125,15 @@ fn compare_adds_the_controller_fmu_as_one_more_row_labelled_by_its_model_name() 
     let ctl = fmu("amsim_controller");
     let o = run(
         &dir,
-        &["compare", "-o", "c", "--controller-fmu", path(&ctl), "--set", "simulation.duration=2"],
+        &[
+            "compare",
+            "-o",
+            "c",
+            "--controller-fmu",
+            path(&ctl),
+            "--set",
+            "simulation.duration=2",
+        ],
     );
     ok(&o, "compare --controller-fmu");
     let table = String::from_utf8_lossy(&o.stdout);
@@ -111,7 +144,10 @@ fn compare_adds_the_controller_fmu_as_one_more_row_labelled_by_its_model_name() 
     assert_eq!(ctrls.len(), 6, "{ctrls:?}");
     assert_eq!(ctrls["amsim_controller"]["label"], "amsim_controller");
     // The FMU runs CNGFTSM by default: its metrics are CNGFTSM's.
-    assert_eq!(ctrls["amsim_controller"]["metrics"], ctrls["cngftsm"]["metrics"]);
+    assert_eq!(
+        ctrls["amsim_controller"]["metrics"],
+        ctrls["cngftsm"]["metrics"]
+    );
     assert_eq!(
         std::fs::read(dir.join("c/amsim_controller.csv")).unwrap(),
         std::fs::read(dir.join("c/cngftsm.csv")).unwrap()
@@ -130,7 +166,7 @@ fn pd(row: &[f64], col: &dyn Fn(&str) -> usize, kp_pos: f64) -> [f64; 4] {
     let theta_d = (ax / g).clamp(-0.8, 0.8);
     let phi_d = (-ay / g).clamp(-0.8, 0.8);
     [
-        m * (g + az) / (v("phi").cos() * v("theta").cos()),
+        m * (g + az) / (cos(v("phi")) * cos(v("theta"))),
         ix / l * (kp_att * (phi_d - v("phi")) - kd_att * v("p")),
         iy / l * (kp_att * (theta_d - v("theta")) - kd_att * v("q")),
         iz / l * (kp_att * (0.0 - v("psi")) - kd_att * v("r")),
@@ -189,7 +225,11 @@ fn a_pd_law_exported_by_pythonfmu_flies_in_simulate() {
         let want = pd(row, &col, 6.0);
         for (i, w) in want.iter().enumerate() {
             let got = row[col(&format!("U{}", i + 1))];
-            assert!((got - w).abs() <= 1e-9 * (1.0 + w.abs()), "row {k} U{}: {got} vs {w}", i + 1);
+            assert!(
+                (got - w).abs() <= 1e-9 * (1.0 + w.abs()),
+                "row {k} U{}: {got} vs {w}",
+                i + 1
+            );
         }
     }
     // It flies: at (0, 1, 1) within 1 cm after 3 s.
@@ -202,7 +242,11 @@ fn a_pd_law_exported_by_pythonfmu_flies_in_simulate() {
 }
 
 /// A copy of our controller FMU with `edit` applied to its entries.
-fn edited(dir: &Scratch, name: &str, edit: impl FnMut(&str, Vec<u8>) -> Option<(String, Vec<u8>)>) -> PathBuf {
+fn edited(
+    dir: &Scratch,
+    name: &str,
+    edit: impl FnMut(&str, Vec<u8>) -> Option<(String, Vec<u8>)>,
+) -> PathBuf {
     let dst = dir.join(name);
     rewrite_zip(&fmu("amsim_controller"), &dst, edit);
     dst
@@ -210,9 +254,23 @@ fn edited(dir: &Scratch, name: &str, edit: impl FnMut(&str, Vec<u8>) -> Option<(
 
 fn refused(dir: &Path, fmu_path: &Path, role: &str) -> String {
     let flag = format!("--{role}-fmu");
-    let o = run(dir, &["simulate", "-o", "bad", &flag, path(fmu_path), "--set", "simulation.duration=1"]);
+    let o = run(
+        dir,
+        &[
+            "simulate",
+            "-o",
+            "bad",
+            &flag,
+            path(fmu_path),
+            "--set",
+            "simulation.duration=1",
+        ],
+    );
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
-    assert!(!dir.join("bad").join("metrics.json").exists(), "nothing runs");
+    assert!(
+        !dir.join("bad").join("metrics.json").exists(),
+        "nothing runs"
+    );
     stderr(&o)
 }
 
@@ -233,12 +291,21 @@ fn bad_fmus_are_refused_with_what_is_wrong() {
     std::fs::write(dir.join("text.fmu"), "hello").unwrap();
     let e = refused(&dir, &dir.join("text.fmu"), "controller");
     assert!(e.contains("is not an FMU: not a zip archive"), "{e}");
-    let plain = edited(&dir, "plain.fmu", |n, b| (n != "modelDescription.xml").then(|| (n.into(), b)));
+    let plain = edited(&dir, "plain.fmu", |n, b| {
+        (n != "modelDescription.xml").then(|| (n.into(), b))
+    });
     let e = refused(&dir, &plain, "controller");
-    assert!(e.contains("is not an FMU: the archive has no modelDescription.xml"), "{e}");
+    assert!(
+        e.contains("is not an FMU: the archive has no modelDescription.xml"),
+        "{e}"
+    );
     // No linux64 binary.
     let nobin = edited(&dir, "nobin.fmu", |n, b| {
-        Some((n.replace("binaries/linux64/", "binaries/win64/").replace(".so", ".dll"), b))
+        Some((
+            n.replace("binaries/linux64/", "binaries/win64/")
+                .replace(".so", ".dll"),
+            b,
+        ))
     });
     let e = refused(&dir, &nobin, "controller");
     assert!(
@@ -252,24 +319,48 @@ fn bad_fmus_are_refused_with_what_is_wrong() {
         });
         let e = refused(&dir, &f, "controller");
         assert!(
-            e.contains(&format!("FMI {v} FMUs are not supported (the importer supports FMI 2.0 Co-Simulation only)")),
+            e.contains(&format!(
+                "FMI {v} FMUs are not supported (the importer supports FMI 2.0 Co-Simulation only)"
+            )),
             "{e}"
         );
     }
     // Model Exchange only.
-    let me = with_description(&dir, "me.fmu", |x| x.replace("<CoSimulation", "<ModelExchange").replace("</CoSimulation>", "</ModelExchange>"));
+    let me = with_description(&dir, "me.fmu", |x| {
+        x.replace("<CoSimulation", "<ModelExchange")
+            .replace("</CoSimulation>", "</ModelExchange>")
+    });
     let e = refused(&dir, &me, "controller");
-    assert!(e.contains("FMU `amsim_controller` is Model Exchange only"), "{e}");
+    assert!(
+        e.contains("FMU `amsim_controller` is Model Exchange only"),
+        "{e}"
+    );
     // fmi2Instantiate returns NULL (a GUID the library does not know); the FMU's own log
     // message is quoted.
     let guid = with_description(&dir, "guid.fmu", |x| {
         let i = x.find("guid=\"").unwrap() + 6;
         format!("{}0{}", &x[..i], &x[i + 1..])
     });
-    let o = run(&dir, &["simulate", "-o", "g", "--controller-fmu", path(&guid), "--set", "simulation.duration=1"]);
+    let o = run(
+        &dir,
+        &[
+            "simulate",
+            "-o",
+            "g",
+            "--controller-fmu",
+            path(&guid),
+            "--set",
+            "simulation.duration=1",
+        ],
+    );
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     let e = stderr(&o);
-    assert!(e.contains("FMU `amsim_controller`: fmi2Instantiate returned NULL: fmi2Instantiate: GUID mismatch"), "{e}");
+    assert!(
+        e.contains(
+            "FMU `amsim_controller`: fmi2Instantiate returned NULL: fmi2Instantiate: GUID mismatch"
+        ),
+        "{e}"
+    );
 }
 
 #[test]
@@ -279,9 +370,18 @@ fn wiring_problems_are_listed_together_before_anything_runs() {
     // of the state outputs.
     let e = refused(&dir, &fmu("amsim_controller"), "plant");
     assert!(e.contains("FMU `amsim_controller` cannot be used ("), "{e}");
-    assert!(e.contains("input `x` (Real) is not connected: no signal `x` (signals: U1, U2, U3, U4)"), "{e}");
-    assert!(e.contains("input `force_mode` (Boolean) is not connected"), "{e}");
-    assert!(e.contains("`theta` is an input, not an output (`theta` must come from an output)"), "{e}");
+    assert!(
+        e.contains("input `x` (Real) is not connected: no signal `x` (signals: U1, U2, U3, U4)"),
+        "{e}"
+    );
+    assert!(
+        e.contains("input `force_mode` (Boolean) is not connected"),
+        "{e}"
+    );
+    assert!(
+        e.contains("`theta` is an input, not an output (`theta` must come from an output)"),
+        "{e}"
+    );
     // Bad maps and parameters are in the same message.
     let o = run(
         &dir,
@@ -395,13 +495,25 @@ fn an_fmu_that_aborts_in_a_step_is_reported_naming_it_and_the_call() {
     z.start_file("modelDescription.xml", opts).unwrap();
     z.write_all(xml.as_bytes()).unwrap();
     z.start_file("binaries/linux64/aborter.so", opts).unwrap();
-    z.write_all(&std::fs::read(dir.join("aborter.so")).unwrap()).unwrap();
+    z.write_all(&std::fs::read(dir.join("aborter.so")).unwrap())
+        .unwrap();
     z.finish().unwrap();
     let o = run(
         &dir,
-        &["simulate", "-o", "a", "--controller-fmu", path(&fmu_path), "--set", "simulation.duration=1"],
+        &[
+            "simulate",
+            "-o",
+            "a",
+            "--controller-fmu",
+            path(&fmu_path),
+            "--set",
+            "simulation.duration=1",
+        ],
     );
     let e = stderr(&o);
     assert_eq!(o.status.code(), Some(1), "{e}");
-    assert!(e.contains("error: FMU `aborter` crashed in fmi2DoStep (SIGABRT); the run is lost"), "{e}");
+    assert!(
+        e.contains("error: FMU `aborter` crashed in fmi2DoStep (SIGABRT); the run is lost"),
+        "{e}"
+    );
 }

@@ -21,6 +21,7 @@ const CRATES: &[&str] = &[
     "src",
     "plant/src",
     "fmu/fmi2/src",
+    "fmu/import/src",
 ];
 
 type Module = Vec<String>;

@@ -4,8 +4,8 @@
 
 use crate::error::ImportError;
 use amsim_fmi2::types::{
-    Fmi2Boolean, Fmi2CallbackFunctions, Fmi2Component, Fmi2Integer, Fmi2Real, Fmi2String,
-    Fmi2Type, Fmi2ValueReference,
+    Fmi2Boolean, Fmi2CallbackFunctions, Fmi2Component, Fmi2Integer, Fmi2Real, Fmi2String, Fmi2Type,
+    Fmi2ValueReference,
 };
 use std::ffi::c_int;
 
@@ -95,7 +95,11 @@ pub struct Api {
 impl Api {
     /// Resolve every function from `lib` of FMU `model`.
     pub fn resolve(lib: &libloading::Library, model: &str) -> Result<Self, ImportError> {
-        fn get<T: Copy>(lib: &libloading::Library, model: &str, name: &str) -> Result<T, ImportError> {
+        fn get<T: Copy>(
+            lib: &libloading::Library,
+            model: &str,
+            name: &str,
+        ) -> Result<T, ImportError> {
             // SAFETY: the symbol is the FMI 2.0 function of that name, whose C signature is `T`
             // (the standard's); the library stays loaded as long as the `Fmu` that owns it.
             unsafe { lib.get::<T>(name.as_bytes()) }

@@ -19,7 +19,11 @@ pub struct Note(Box<[u8]>);
 impl Note {
     /// The note for FMU `model`.
     pub fn new(model: &str) -> Self {
-        Self(format!("error: FMU `{model}` crashed in ").into_bytes().into_boxed_slice())
+        Self(
+            format!("error: FMU `{model}` crashed in ")
+                .into_bytes()
+                .into_boxed_slice(),
+        )
     }
 }
 

@@ -120,18 +120,15 @@ impl ModelDescription {
                 .attribute("modelIdentifier")
                 .ok_or_else(|| bad("<CoSimulation> has no modelIdentifier".into()))?
                 .to_string(),
-            variable_step: cs.attribute("canHandleVariableCommunicationStepSize")
-                == Some("true"),
+            variable_step: cs.attribute("canHandleVariableCommunicationStepSize") == Some("true"),
         };
-        let default_step = match child("DefaultExperiment").and_then(|d| d.attribute("stepSize"))
-        {
-            Some(s) => Some(
-                s.trim()
-                    .parse::<f64>()
-                    .map_err(|_| bad(format!("DefaultExperiment stepSize `{s}` is not a number")))?,
-            ),
-            None => None,
-        };
+        let default_step =
+            match child("DefaultExperiment").and_then(|d| d.attribute("stepSize")) {
+                Some(s) => Some(s.trim().parse::<f64>().map_err(|_| {
+                    bad(format!("DefaultExperiment stepSize `{s}` is not a number"))
+                })?),
+                None => None,
+            };
         let mut variables = Vec::new();
         if let Some(mv) = child("ModelVariables") {
             for sv in mv.children().filter(|n| n.has_tag_name("ScalarVariable")) {
@@ -204,7 +201,10 @@ mod tests {
         assert!(d.co_simulation.variable_step);
         assert_eq!(d.default_step, Some(0.001));
         let x = d.variable("x").unwrap();
-        assert_eq!((x.vr, x.ty, x.causality.as_str()), (3, VarType::Real, "input"));
+        assert_eq!(
+            (x.vr, x.ty, x.causality.as_str()),
+            (3, VarType::Real, "input")
+        );
         assert_eq!(d.variable("mode").unwrap().ty, VarType::Integer);
         assert_eq!(d.variable("mode").unwrap().start.as_deref(), Some("2"));
     }
@@ -212,8 +212,13 @@ mod tests {
     #[test]
     fn refuses_other_versions_and_model_exchange_only() {
         let v1 = parse(r#"<fmiModelDescription fmiVersion="1.0" modelName="a" guid="g"/>"#);
-        assert!(v1.unwrap_err().to_string().contains("FMI 1.0 FMUs are not supported"));
-        let v3 = parse(r#"<fmiModelDescription fmiVersion="3.0" modelName="a" instantiationToken="g"/>"#);
+        assert!(v1
+            .unwrap_err()
+            .to_string()
+            .contains("FMI 1.0 FMUs are not supported"));
+        let v3 = parse(
+            r#"<fmiModelDescription fmiVersion="3.0" modelName="a" instantiationToken="g"/>"#,
+        );
         assert!(v3.unwrap_err().to_string().contains("FMI 3.0"));
         let me = parse(
             r#"<fmiModelDescription fmiVersion="2.0" modelName="a" guid="g"><ModelExchange modelIdentifier="a"/></fmiModelDescription>"#,

@@ -35,8 +35,8 @@ impl Fmu {
             path: path.to_path_buf(),
             reason,
         };
-        let mut zip = zip::ZipArchive::new(file)
-            .map_err(|e| not_fmu(format!("not a zip archive ({e})")))?;
+        let mut zip =
+            zip::ZipArchive::new(file).map_err(|e| not_fmu(format!("not a zip archive ({e})")))?;
         if zip.index_for_name("modelDescription.xml").is_none() {
             return Err(not_fmu("the archive has no modelDescription.xml".into()));
         }
@@ -51,12 +51,13 @@ impl Fmu {
             path: path.to_path_buf(),
             reason: e.to_string(),
         })?;
-        let xml = std::fs::read_to_string(dir.path().join("modelDescription.xml")).map_err(|e| {
-            ImportError::Description {
-                path: path.to_path_buf(),
-                reason: e.to_string(),
-            }
-        })?;
+        let xml =
+            std::fs::read_to_string(dir.path().join("modelDescription.xml")).map_err(|e| {
+                ImportError::Description {
+                    path: path.to_path_buf(),
+                    reason: e.to_string(),
+                }
+            })?;
         let description = ModelDescription::parse(path, &xml)?;
         let id = &description.co_simulation.model_identifier;
         let rel = format!("binaries/{PLATFORM}/{id}.so");
@@ -175,7 +176,8 @@ fn load_libpython(model: &str) -> Result<(), ImportError> {
     });
     r.as_ref().map(|_| ()).map_err(|reason| ImportError::Load {
         model: model.to_string(),
-        what: "libpython (the FMU calls the Python C API and expects its host to provide it)".into(),
+        what: "libpython (the FMU calls the Python C API and expects its host to provide it)"
+            .into(),
         reason: reason.clone(),
     })
 }

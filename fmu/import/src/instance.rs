@@ -8,8 +8,8 @@ use crate::error::ImportError;
 use crate::fmu::Fmu;
 use crate::logger::{self, LogEnv};
 use amsim_fmi2::types::{
-    Fmi2Boolean, Fmi2CallbackFunctions, Fmi2Component, Fmi2Status, Fmi2String,
-    Fmi2ValueReference, FMI2_CO_SIMULATION, FMI2_FALSE, FMI2_TRUE,
+    Fmi2Boolean, Fmi2CallbackFunctions, Fmi2Component, Fmi2Status, Fmi2String, Fmi2ValueReference,
+    FMI2_CO_SIMULATION, FMI2_FALSE, FMI2_TRUE,
 };
 use std::ffi::{c_int, c_void, CString};
 use std::sync::Arc;
@@ -88,9 +88,9 @@ impl Instance {
             step_finished: None,
             component_environment: &*env as *const LogEnv as *mut c_void,
         });
+        let guard = Guard::enter(&note, "fmi2Instantiate");
         // SAFETY: every pointer is a live NUL-terminated string or the boxed callbacks, which
         // outlive the instance (they are freed after fmi2FreeInstance in drop).
-        let guard = Guard::enter(&note, "fmi2Instantiate");
         let c = unsafe {
             (fmu.api().instantiate)(
                 name_c.as_ptr(),
@@ -124,7 +124,11 @@ impl Instance {
         &self.fmu
     }
 
-    fn check(&mut self, status: c_int, call: impl FnOnce(&Self) -> String) -> Result<(), ImportError> {
+    fn check(
+        &mut self,
+        status: c_int,
+        call: impl FnOnce(&Self) -> String,
+    ) -> Result<(), ImportError> {
         let status = status_of(status);
         if status <= Fmi2Status::Warning {
             return Ok(());
@@ -145,7 +149,9 @@ impl Instance {
     pub fn enter_initialization(&mut self, start: f64) -> Result<(), ImportError> {
         let guard = Guard::enter(&self.note, "fmi2SetupExperiment");
         // SAFETY: `c` is a live instance of this library.
-        let s = unsafe { (self.fmu.api().setup_experiment)(self.c, FMI2_FALSE, 0.0, start, FMI2_FALSE, 0.0) };
+        let s = unsafe {
+            (self.fmu.api().setup_experiment)(self.c, FMI2_FALSE, 0.0, start, FMI2_FALSE, 0.0)
+        };
         drop(guard);
         self.check(s, |_| format!("fmi2SetupExperiment(startTime = {start})"))?;
         let guard = Guard::enter(&self.note, "fmi2EnterInitializationMode");
@@ -183,63 +189,112 @@ impl Instance {
     }
 
     /// `fmi2SetReal`.
-    pub fn set_real(&mut self, vrs: &[Fmi2ValueReference], values: &[f64]) -> Result<(), ImportError> {
+    pub fn set_real(
+        &mut self,
+        vrs: &[Fmi2ValueReference],
+        values: &[f64],
+    ) -> Result<(), ImportError> {
         assert_eq!(vrs.len(), values.len(), "one value per reference");
         let guard = Guard::enter(&self.note, "fmi2SetReal");
         // SAFETY: both slices hold `vrs.len()` elements; the FMU only reads the values.
-        let s = unsafe { (self.fmu.api().set_real)(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr() as *mut f64) };
+        let s = unsafe {
+            (self.fmu.api().set_real)(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr() as *mut f64)
+        };
         drop(guard);
         self.check(s, |me| format!("fmi2SetReal({})", me.names(vrs)))
     }
 
     /// `fmi2GetReal`.
-    pub fn get_real(&mut self, vrs: &[Fmi2ValueReference], values: &mut [f64]) -> Result<(), ImportError> {
+    pub fn get_real(
+        &mut self,
+        vrs: &[Fmi2ValueReference],
+        values: &mut [f64],
+    ) -> Result<(), ImportError> {
         assert_eq!(vrs.len(), values.len(), "one value per reference");
         let guard = Guard::enter(&self.note, "fmi2GetReal");
         // SAFETY: both slices hold `vrs.len()` elements; the FMU writes the values.
-        let s = unsafe { (self.fmu.api().get_real)(self.c, vrs.as_ptr(), vrs.len(), values.as_mut_ptr()) };
+        let s = unsafe {
+            (self.fmu.api().get_real)(self.c, vrs.as_ptr(), vrs.len(), values.as_mut_ptr())
+        };
         drop(guard);
         self.check(s, |me| format!("fmi2GetReal({})", me.names(vrs)))
     }
 
     /// `fmi2SetInteger`.
-    pub fn set_integer(&mut self, vrs: &[Fmi2ValueReference], values: &[i32]) -> Result<(), ImportError> {
+    pub fn set_integer(
+        &mut self,
+        vrs: &[Fmi2ValueReference],
+        values: &[i32],
+    ) -> Result<(), ImportError> {
         assert_eq!(vrs.len(), values.len(), "one value per reference");
         let guard = Guard::enter(&self.note, "fmi2SetInteger");
         // SAFETY: both slices hold `vrs.len()` elements; the FMU only reads the values.
-        let s = unsafe { (self.fmu.api().set_integer)(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr() as *mut i32) };
+        let s = unsafe {
+            (self.fmu.api().set_integer)(
+                self.c,
+                vrs.as_ptr(),
+                vrs.len(),
+                values.as_ptr() as *mut i32,
+            )
+        };
         drop(guard);
         self.check(s, |me| format!("fmi2SetInteger({})", me.names(vrs)))
     }
 
     /// `fmi2GetInteger`.
-    pub fn get_integer(&mut self, vrs: &[Fmi2ValueReference], values: &mut [i32]) -> Result<(), ImportError> {
+    pub fn get_integer(
+        &mut self,
+        vrs: &[Fmi2ValueReference],
+        values: &mut [i32],
+    ) -> Result<(), ImportError> {
         assert_eq!(vrs.len(), values.len(), "one value per reference");
         let guard = Guard::enter(&self.note, "fmi2GetInteger");
         // SAFETY: both slices hold `vrs.len()` elements; the FMU writes the values.
-        let s = unsafe { (self.fmu.api().get_integer)(self.c, vrs.as_ptr(), vrs.len(), values.as_mut_ptr()) };
+        let s = unsafe {
+            (self.fmu.api().get_integer)(self.c, vrs.as_ptr(), vrs.len(), values.as_mut_ptr())
+        };
         drop(guard);
         self.check(s, |me| format!("fmi2GetInteger({})", me.names(vrs)))
     }
 
     /// `fmi2SetBoolean`.
-    pub fn set_boolean(&mut self, vrs: &[Fmi2ValueReference], values: &[bool]) -> Result<(), ImportError> {
+    pub fn set_boolean(
+        &mut self,
+        vrs: &[Fmi2ValueReference],
+        values: &[bool],
+    ) -> Result<(), ImportError> {
         assert_eq!(vrs.len(), values.len(), "one value per reference");
-        let v: Vec<Fmi2Boolean> = values.iter().map(|&b| if b { FMI2_TRUE } else { FMI2_FALSE }).collect();
+        let v: Vec<Fmi2Boolean> = values
+            .iter()
+            .map(|&b| if b { FMI2_TRUE } else { FMI2_FALSE })
+            .collect();
         let guard = Guard::enter(&self.note, "fmi2SetBoolean");
         // SAFETY: both slices hold `vrs.len()` elements; the FMU only reads the values.
-        let s = unsafe { (self.fmu.api().set_boolean)(self.c, vrs.as_ptr(), vrs.len(), v.as_ptr() as *mut Fmi2Boolean) };
+        let s = unsafe {
+            (self.fmu.api().set_boolean)(
+                self.c,
+                vrs.as_ptr(),
+                vrs.len(),
+                v.as_ptr() as *mut Fmi2Boolean,
+            )
+        };
         drop(guard);
         self.check(s, |me| format!("fmi2SetBoolean({})", me.names(vrs)))
     }
 
     /// `fmi2GetBoolean`.
-    pub fn get_boolean(&mut self, vrs: &[Fmi2ValueReference], values: &mut [bool]) -> Result<(), ImportError> {
+    pub fn get_boolean(
+        &mut self,
+        vrs: &[Fmi2ValueReference],
+        values: &mut [bool],
+    ) -> Result<(), ImportError> {
         assert_eq!(vrs.len(), values.len(), "one value per reference");
         let mut v = vec![FMI2_FALSE; vrs.len()];
         let guard = Guard::enter(&self.note, "fmi2GetBoolean");
         // SAFETY: both slices hold `vrs.len()` elements; the FMU writes the values.
-        let s = unsafe { (self.fmu.api().get_boolean)(self.c, vrs.as_ptr(), vrs.len(), v.as_mut_ptr()) };
+        let s = unsafe {
+            (self.fmu.api().get_boolean)(self.c, vrs.as_ptr(), vrs.len(), v.as_mut_ptr())
+        };
         drop(guard);
         self.check(s, |me| format!("fmi2GetBoolean({})", me.names(vrs)))?;
         for (out, b) in values.iter_mut().zip(v) {
@@ -249,7 +304,11 @@ impl Instance {
     }
 
     /// `fmi2SetString`.
-    pub fn set_string(&mut self, vrs: &[Fmi2ValueReference], values: &[&str]) -> Result<(), ImportError> {
+    pub fn set_string(
+        &mut self,
+        vrs: &[Fmi2ValueReference],
+        values: &[&str],
+    ) -> Result<(), ImportError> {
         assert_eq!(vrs.len(), values.len(), "one value per reference");
         let owned: Vec<CString> = values
             .iter()
@@ -258,7 +317,8 @@ impl Instance {
         let ptrs: Vec<Fmi2String> = owned.iter().map(|s| s.as_ptr()).collect();
         let guard = Guard::enter(&self.note, "fmi2SetString");
         // SAFETY: both slices hold `vrs.len()` elements of live NUL-terminated strings.
-        let s = unsafe { (self.fmu.api().set_string)(self.c, vrs.as_ptr(), vrs.len(), ptrs.as_ptr()) };
+        let s =
+            unsafe { (self.fmu.api().set_string)(self.c, vrs.as_ptr(), vrs.len(), ptrs.as_ptr()) };
         drop(guard);
         self.check(s, |me| format!("fmi2SetString({})", me.names(vrs)))
     }
@@ -282,7 +342,11 @@ impl Drop for Instance {
             let s = unsafe { (api.terminate)(self.c) };
             drop(guard);
             if status_of(s) > Fmi2Status::Warning {
-                tracing::warn!(fmu = self.fmu.model_name(), "fmi2Terminate returned {}", status_of(s).name());
+                tracing::warn!(
+                    fmu = self.fmu.model_name(),
+                    "fmi2Terminate returned {}",
+                    status_of(s).name()
+                );
             }
         }
         let _guard = Guard::enter(&self.note, "fmi2FreeInstance");

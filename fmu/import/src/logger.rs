@@ -82,8 +82,12 @@ pub unsafe extern "C" fn amsim_fmu_import_log(
         let env = unsafe { (env as *const LogEnv).as_ref() };
         let model = env.map_or("?", |e| e.model.as_str());
         match status {
-            0 => tracing::info!(target: "amsim_fmu_import::fmu", fmu = model, %instance, %category, "{message}"),
-            1 => tracing::warn!(target: "amsim_fmu_import::fmu", fmu = model, %instance, %category, "{message}"),
+            0 => {
+                tracing::info!(target: "amsim_fmu_import::fmu", fmu = model, %instance, %category, "{message}")
+            }
+            1 => {
+                tracing::warn!(target: "amsim_fmu_import::fmu", fmu = model, %instance, %category, "{message}")
+            }
             _ => {
                 tracing::error!(target: "amsim_fmu_import::fmu", fmu = model, %instance, %category, status, "{message}");
                 if let Some(env) = env {

@@ -58,10 +58,16 @@ mod tests {
 
     #[test]
     fn parses_each_type_and_refuses_garbage() {
-        assert_eq!(Value::parse(VarType::Real, "1e-3"), Some(Value::Real(0.001)));
+        assert_eq!(
+            Value::parse(VarType::Real, "1e-3"),
+            Some(Value::Real(0.001))
+        );
         assert_eq!(Value::parse(VarType::Integer, "7"), Some(Value::Integer(7)));
         assert_eq!(Value::parse(VarType::Integer, "7.5"), None);
-        assert_eq!(Value::parse(VarType::Boolean, "true"), Some(Value::Boolean(true)));
+        assert_eq!(
+            Value::parse(VarType::Boolean, "true"),
+            Some(Value::Boolean(true))
+        );
         assert_eq!(Value::parse(VarType::Boolean, "yes"), None);
         assert_eq!(
             Value::parse(VarType::String, "\"cnsm\""),

@@ -75,7 +75,9 @@ pub fn wire(d: &ModelDescription, req: &Request<'_>) -> Result<Wiring, WiringErr
     let wanted = |name: &str| req.wanted.iter().position(|s| s.name == name);
     for (fmu_name, column) in req.maps {
         if d.variable(fmu_name).is_none() {
-            problems.push(format!("--map {fmu_name}={column}: the FMU has no variable `{fmu_name}`"));
+            problems.push(format!(
+                "--map {fmu_name}={column}: the FMU has no variable `{fmu_name}`"
+            ));
         }
         if source(column).is_none() && wanted(column).is_none() {
             problems.push(format!(
@@ -93,8 +95,13 @@ pub fn wire(d: &ModelDescription, req: &Request<'_>) -> Result<Wiring, WiringErr
     // Parameters given by the user.
     for (name, text) in req.params {
         match d.variable(name) {
-            None => problems.push(format!("--fmu-param {name}={text}: the FMU has no variable `{name}`")),
-            Some(v) if !matches!(v.causality.as_str(), "parameter" | "input") || v.variability == "constant" => {
+            None => problems.push(format!(
+                "--fmu-param {name}={text}: the FMU has no variable `{name}`"
+            )),
+            Some(v)
+                if !matches!(v.causality.as_str(), "parameter" | "input")
+                    || v.variability == "constant" =>
+            {
                 problems.push(format!(
                     "--fmu-param {name}={text}: `{name}` is a {} {} variable, not a parameter or input",
                     v.variability, v.causality
@@ -116,7 +123,9 @@ pub fn wire(d: &ModelDescription, req: &Request<'_>) -> Result<Wiring, WiringErr
         if let Some(v) = d.variable(name).filter(|v| v.causality == "parameter") {
             match Value::parse(v.ty, text) {
                 Some(val) => w.params.push((name.clone(), v.vr, val)),
-                None => tracing::debug!(fmu = %d.model_name, name, text, "a default does not fit the parameter's type; left at its start value"),
+                None => {
+                    tracing::debug!(fmu = %d.model_name, name, text, "a default does not fit the parameter's type; left at its start value")
+                }
             }
         }
     }
@@ -136,7 +145,11 @@ pub fn wire(d: &ModelDescription, req: &Request<'_>) -> Result<Wiring, WiringErr
             Some(i) => match v.ty {
                 VarType::Real => w.real_inputs.push((v.vr, i)),
                 VarType::Boolean => w.boolean_inputs.push((v.vr, i)),
-                _ => problems.push(format!("input `{}`: {} signals are not supported", v.name, v.ty.name())),
+                _ => problems.push(format!(
+                    "input `{}`: {} signals are not supported",
+                    v.name,
+                    v.ty.name()
+                )),
             },
             None => problems.push(format!(
                 "input `{}` ({}) is not connected: no signal `{column}` (signals: {}); rename with \
@@ -171,7 +184,11 @@ pub fn wire(d: &ModelDescription, req: &Request<'_>) -> Result<Wiring, WiringErr
             }
             Some(v) if want.required => problems.push(format!(
                 "`{fmu_name}` is {} {}, not an output (`{}` must come from an output)",
-                if v.causality.starts_with(['a', 'e', 'i', 'o', 'u']) { "an" } else { "a" },
+                if v.causality.starts_with(['a', 'e', 'i', 'o', 'u']) {
+                    "an"
+                } else {
+                    "a"
+                },
                 v.causality,
                 want.name
             )),
@@ -223,7 +240,12 @@ mod tests {
             name: name.into(),
             vr,
             causality: causality.into(),
-            variability: if causality == "parameter" { "fixed" } else { "continuous" }.into(),
+            variability: if causality == "parameter" {
+                "fixed"
+            } else {
+                "continuous"
+            }
+            .into(),
             ty,
             start: Some("0".into()),
         }
@@ -243,12 +265,26 @@ mod tests {
     }
 
     const SOURCES: &[Source<'static>] = &[
-        Source { name: "x", ty: VarType::Real },
-        Source { name: "z", ty: VarType::Real },
+        Source {
+            name: "x",
+            ty: VarType::Real,
+        },
+        Source {
+            name: "z",
+            ty: VarType::Real,
+        },
     ];
     const WANTED: &[Wanted<'static>] = &[
-        Wanted { name: "U1", ty: VarType::Real, required: true },
-        Wanted { name: "s_x", ty: VarType::Real, required: false },
+        Wanted {
+            name: "U1",
+            ty: VarType::Real,
+            required: true,
+        },
+        Wanted {
+            name: "s_x",
+            ty: VarType::Real,
+            required: false,
+        },
     ];
 
     #[test]
@@ -262,9 +298,23 @@ mod tests {
             ],
             true,
         );
-        let maps = vec![("height".to_string(), "z".to_string()), ("thrust".to_string(), "U1".to_string())];
+        let maps = vec![
+            ("height".to_string(), "z".to_string()),
+            ("thrust".to_string(), "U1".to_string()),
+        ];
         let params = vec![("kp".to_string(), "2.5".to_string())];
-        let w = wire(&d, &Request { sources: SOURCES, wanted: WANTED, maps: &maps, params: &params, defaults: &[], step: 0.001 }).unwrap();
+        let w = wire(
+            &d,
+            &Request {
+                sources: SOURCES,
+                wanted: WANTED,
+                maps: &maps,
+                params: &params,
+                defaults: &[],
+                step: 0.001,
+            },
+        )
+        .unwrap();
         assert_eq!(w.real_inputs, vec![(0, 0), (1, 1)]);
         assert_eq!(w.outputs, vec![(2, 0)]);
         assert_eq!(w.params, vec![("kp".to_string(), 3, Value::Real(2.5))]);
@@ -281,13 +331,30 @@ mod tests {
             false,
         );
         let params = vec![("kp".to_string(), "fast".to_string())];
-        let e = wire(&d, &Request { sources: SOURCES, wanted: WANTED, maps: &[], params: &params, defaults: &[], step: 0.001 }).unwrap_err();
+        let e = wire(
+            &d,
+            &Request {
+                sources: SOURCES,
+                wanted: WANTED,
+                maps: &[],
+                params: &params,
+                defaults: &[],
+                step: 0.001,
+            },
+        )
+        .unwrap_err();
         let text = e.to_string();
         assert_eq!(e.problems.len(), 5, "{text}");
-        assert!(text.contains("input `x` is Integer but the signal `x` is Real"), "{text}");
+        assert!(
+            text.contains("input `x` is Integer but the signal `x` is Real"),
+            "{text}"
+        );
         assert!(text.contains("input `w` (Real) is not connected"), "{text}");
         assert!(text.contains("missing output `U1`"), "{text}");
         assert!(text.contains("`fast` is not a valid Real value"), "{text}");
-        assert!(text.contains("canHandleVariableCommunicationStepSize=false"), "{text}");
+        assert!(
+            text.contains("canHandleVariableCommunicationStepSize=false"),
+            "{text}"
+        );
     }
 }
