@@ -21,7 +21,6 @@ const CRATES: &[&str] = &[
     "src",
     "plant/src",
     "fmu/fmi2/src",
-    "fmu/import/src",
 ];
 
 type Module = Vec<String>;
