@@ -264,10 +264,18 @@ impl Instance {
         values: &[bool],
     ) -> Result<(), ImportError> {
         assert_eq!(vrs.len(), values.len(), "one value per reference");
-        let v: Vec<Fmi2Boolean> = values
-            .iter()
-            .map(|&b| if b { FMI2_TRUE } else { FMI2_FALSE })
-            .collect();
+        // A few Booleans per sample: no heap allocation for up to 16 of them.
+        let mut small = [FMI2_FALSE; 16];
+        let mut big = Vec::new();
+        let v: &mut [Fmi2Boolean] = if values.len() <= small.len() {
+            &mut small[..values.len()]
+        } else {
+            big.resize(values.len(), FMI2_FALSE);
+            &mut big
+        };
+        for (o, &b) in v.iter_mut().zip(values) {
+            *o = if b { FMI2_TRUE } else { FMI2_FALSE };
+        }
         let guard = Guard::enter(&self.note, "fmi2SetBoolean");
         // SAFETY: both slices hold `vrs.len()` elements; the FMU only reads the values.
         let s = unsafe {
