@@ -89,12 +89,18 @@ fn scenario_values(sc: &Scenario) -> Vec<(String, String)> {
 
 impl PreparedFmu {
     /// Open the FMU of `spec` and wire it as `role` for scenario `sc`. Its parameters named
-    /// like scenario keys (`plant.m`, `cngftsm.position.lambda`, `simulation.h`, …) take the
-    /// scenario's values unless `--fmu-param` sets them.
+    /// like scalar scenario keys (`plant.m`, `cngftsm.position.lambda`, `simulation.h`, …)
+    /// take the scenario's values, and a controller FMU's Boolean `external_references` is set
+    /// true (it follows the references amsim feeds), unless `--fmu-param` sets them.
     pub fn prepare(spec: &FmuSpec, role: Role, sc: &Scenario) -> Result<Self> {
         let fmu = Fmu::open(&spec.path)?;
         let h = sc.simulation.h;
-        let defaults = scenario_values(sc);
+        let mut defaults = scenario_values(sc);
+        if role == Role::Controller {
+            // amsim's master feeds the scenario's references; a controller FMU that can take
+            // them from its inputs (amsim's own has this switch) is told to.
+            defaults.push(("external_references".into(), "true".into()));
+        }
         let (sources, wanted) = match role {
             Role::Controller => (sig::CONTROLLER_SOURCES, sig::CONTROLLER_WANTED),
             Role::Plant => (sig::PLANT_SOURCES, sig::PLANT_WANTED),

@@ -81,6 +81,20 @@ fn our_controller_fmu_gives_the_native_csv_byte_for_byte_for_every_law() {
             "{law}: the controller FMU's CSV differs from the native one"
         );
     }
+    // The wall scenario (a real contact surface, its own references and wind): the scenario's
+    // keys reach the FMU's parameters and its references come from amsim's inputs.
+    let d = "simulation.duration=11";
+    let native = simulate_csv(&dir, "n_wall", &["-s", "wall", "--set", d], "cngftsm.csv");
+    let imported = simulate_csv(
+        &dir,
+        "f_wall",
+        &["-s", "wall", "--controller-fmu", path(&ctl), "--set", d],
+        "amsim_controller.csv",
+    );
+    assert!(
+        native == imported,
+        "wall: the controller FMU's CSV differs from the native one"
+    );
 }
 
 #[test]
