@@ -14,7 +14,6 @@ use amsim_controller::{ClosedLoop, ControllerKind, Scenario};
 use divan::counter::ItemsCount;
 use divan::{black_box, Bencher};
 use std::path::PathBuf;
-use std::sync::OnceLock;
 
 /// Samples of one run (5 s at 1 ms).
 const SAMPLES: u64 = 5_001;
@@ -30,22 +29,19 @@ fn scenario() -> Scenario {
     sc
 }
 
-fn prepared() -> &'static PreparedFmu {
-    static P: OnceLock<PreparedFmu> = OnceLock::new();
-    P.get_or_init(|| {
-        let dir = std::env::var_os("AMSIM_FMU_DIR")
-            .map(PathBuf::from)
-            .unwrap_or_else(|| {
-                PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/fmu-test/fmus")
-            });
-        let spec = FmuSpec {
-            path: dir.join("amsim_controller.fmu"),
-            maps: Vec::new(),
-            params: Vec::new(),
-        };
-        PreparedFmu::prepare(&spec, Role::Controller, &scenario()).unwrap_or_else(|e| {
-            panic!("{e:#} (build it with `cargo xtask fmu --out target/fmu-test/fmus`)")
-        })
+/// The controller FMU, opened (unpacked into a temporary directory that is removed when the
+/// returned value is dropped, at the end of the benchmark).
+fn prepared() -> PreparedFmu {
+    let dir = std::env::var_os("AMSIM_FMU_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/fmu-test/fmus"));
+    let spec = FmuSpec {
+        path: dir.join("amsim_controller.fmu"),
+        maps: Vec::new(),
+        params: Vec::new(),
+    };
+    PreparedFmu::prepare(&spec, Role::Controller, &scenario()).unwrap_or_else(|e| {
+        panic!("{e:#} (build it with `cargo xtask fmu --out target/fmu-test/fmus`)")
     })
 }
 
@@ -72,7 +68,7 @@ fn controller_fmu(bencher: Bencher) {
     bencher
         .counter(ItemsCount::new(SAMPLES))
         .with_inputs(|| {
-            FmuLoop::new(&sc, ControllerKind::PAPER, Some(p), None).expect("instantiates")
+            FmuLoop::new(&sc, ControllerKind::PAPER, Some(&p), None).expect("instantiates")
         })
         .bench_local_refs(|l| loop {
             match l.step_logged() {

@@ -512,7 +512,10 @@ fn an_fmu_that_aborts_in_a_step_is_reported_naming_it_and_the_call() {
     z.write_all(&std::fs::read(dir.join("aborter.so")).unwrap())
         .unwrap();
     z.finish().unwrap();
-    let o = run(
+    // The crashed process cannot remove its unpacked FMU: let it unpack into the scratch
+    // directory, which the test removes.
+    let tmp = dir.to_str().unwrap().to_string();
+    let o = common::amsim_env(
         &dir,
         &[
             "simulate",
@@ -523,6 +526,7 @@ fn an_fmu_that_aborts_in_a_step_is_reported_naming_it_and_the_call() {
             "--set",
             "simulation.duration=1",
         ],
+        &[("TMPDIR", tmp.as_str())],
     );
     let e = stderr(&o);
     assert_eq!(o.status.code(), Some(1), "{e}");
