@@ -5,9 +5,10 @@
 # example's plot) and hyperqueue (its embedded server and worker run the sweep's HyperQueue
 # recipe in tests/cluster.rs), ziglang (zig as the linker of `cargo xtask fmu`, through
 # cargo-zigbuild, so the FMU libraries need only glibc 2.17) and iceoryx2 (the Python binding
-# the IPC examples and python/amsim_ipc.py use to join an `amsim run`, tests/ipc_open.rs) and
+# the IPC examples and python/amsim_ipc.py use to join an `amsim run`, tests/ipc_open.rs),
 # ecospy (the Ecos co-simulation engine, in process and one process per FMU through its
-# proxyfmu; its libecosc needs the Debian package libtbb12, which scripts/test.sh installs).
+# proxyfmu; its libecosc needs the Debian package libtbb12, which scripts/test.sh installs), and
+# pythonfmu (a third-party FMU exporter: tests/fmu_import.rs flies a PD law it packages).
 # Re-running it only installs what is missing or pinned differently.
 set -euo pipefail
 
@@ -24,6 +25,7 @@ pins=(
   "ziglang==0.17.1"
   "iceoryx2==0.10.0"
   "ecospy==0.7.2"
+  "pythonfmu==0.7.0"
 )
 
 if [ ! -x "$venv/bin/python" ]; then
