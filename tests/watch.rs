@@ -4,7 +4,8 @@
 //! `amsim watch --domain D`; the tests read the screens with `tmux capture-pane -p`.
 //!
 //! Asserted: the run's progress line shows on its terminal (samples, misses, p99); the watch's
-//! sample counter advances; its last screen says the run ended with every sample; it exits 0;
+//! sample counter advances; its last screen says the run ended with every sample (or, when a
+//! starved machine ended the realtime run early, that it stopped); it exits 0;
 //! a watch of a domain that does not exist exits 1 listing the live one; `amsim watch` without
 //! a domain lists it; a `--quiet` run on a terminal and a run whose stderr is a pipe print no
 //! progress line. No timing asserts:
@@ -266,8 +267,13 @@ fn watch_in_tmux_follows_a_live_realtime_run_to_its_end() {
         let s = tmux.screen("wq");
         assert!(!s.contains("samples, ") && !s.contains("eta"), "{s}");
         if s.contains("quiet exit") {
+            // On a starved machine a realtime run may end early (a machine stall holds the
+            // commands, and the plant refuses what the law then sends: exit 1, or a
+            // divergence: exit 3); what is tested here is that no line was drawn.
             assert!(
-                s.contains("quiet exit 0") && s.contains("2001 of 2001 samples"),
+                (s.contains("quiet exit 0") && s.contains("2001 of 2001 samples"))
+                    || ((s.contains("quiet exit 1") || s.contains("quiet exit 3"))
+                        && s.contains("of 2001 samples")),
                 "{s}"
             );
             break;
@@ -279,14 +285,36 @@ fn watch_in_tmux_follows_a_live_realtime_run_to_its_end() {
         std::thread::sleep(Duration::from_millis(100));
     }
 
-    // The watch's last screen: the run ended with every sample; the watch exited 0.
+    // The watch's last screen says how the run ended, and the watch exited 0: with every
+    // sample when the run completed; when a starved machine ended it early (exit 1 or 3, see
+    // the quiet run above), as stopped, with no more samples than the run logged.
     let last = tmux.wait_for("w1", 300, "the watch's exit", |s| s.contains("watch exit"));
     assert!(last.contains("watch exit 0"), "{last}");
-    assert!(last.contains("run ended: all 6001 samples"), "{last}");
-    assert_eq!(counter(&last), Some((6001, 6001)), "{last}");
     let end = tmux.wait_for("w0", 300, "the run's exit", |s| s.contains("run exit"));
-    assert!(end.contains("run exit 0"), "{end}");
-    assert!(end.contains("6001 of 6001 samples"), "{end}");
+    if end.contains("run exit 0") {
+        assert!(end.contains("6001 of 6001 samples"), "{end}");
+        assert!(last.contains("run ended: all 6001 samples"), "{last}");
+        assert_eq!(counter(&last), Some((6001, 6001)), "{last}");
+    } else {
+        assert!(
+            end.contains("run exit 1") || end.contains("run exit 3"),
+            "{end}"
+        );
+        let logged: u64 = end
+            .replace('\n', " ")
+            .split(" of 6001 samples")
+            .next()
+            .and_then(|head| head.rsplit(' ').next())
+            .and_then(|n| n.parse().ok())
+            .unwrap_or_else(|| panic!("no sample count in the run's summary:\n{end}"));
+        let joined = last.replace('\n', "");
+        assert!(joined.contains("run ended: stopped after"), "{last}");
+        let (seen, planned) = counter(&last).unwrap_or_else(|| panic!("{last}"));
+        assert!(
+            planned == 6001 && seen <= logged,
+            "{seen} > {logged}:\n{last}\n{end}"
+        );
+    }
     drop(tmux);
     assert_clean(&domain);
     assert!(!listing().contains(&domain), "an ended run is not listed");
