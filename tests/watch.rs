@@ -123,30 +123,6 @@ fn sh(args: &[&str]) -> String {
         .join(" ")
 }
 
-/// Nothing of the named domain is left: no /dev/shm file, no root, owner or info file.
-fn assert_clean(name: &str) {
-    let prefix = format!("amsim-{name}_");
-    let shm: Vec<_> = std::fs::read_dir("/dev/shm")
-        .unwrap()
-        .flatten()
-        .filter(|e| e.file_name().to_string_lossy().starts_with(&prefix))
-        .map(|e| e.path())
-        .collect();
-    assert!(shm.is_empty(), "left in /dev/shm: {shm:?}");
-    let roots = std::env::temp_dir().join("amsim-iceoryx2");
-    for f in [
-        format!("amsim-{name}"),
-        format!("amsim-{name}.owner"),
-        format!("amsim-{name}.json"),
-    ] {
-        assert!(
-            !roots.join(&f).exists(),
-            "{f} remains in {}",
-            roots.display()
-        );
-    }
-}
-
 fn listing() -> String {
     let o = Command::new(AMSIM).arg("watch").output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -316,7 +292,7 @@ fn watch_in_tmux_follows_a_live_realtime_run_to_its_end() {
         );
     }
     drop(tmux);
-    assert_clean(&domain);
+    common::ipc::assert_domain_clean(&domain);
     assert!(!listing().contains(&domain), "an ended run is not listed");
 }
 
@@ -374,5 +350,5 @@ fn a_plain_watch_of_a_lockstep_run_that_waits_for_it_sees_every_row() {
     );
     let o = run.wait_with_output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    assert_clean(&domain);
+    common::ipc::assert_domain_clean(&domain);
 }

@@ -4,30 +4,9 @@
 use crate::error::ImportError;
 use std::path::Path;
 
-/// A variable's type.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum VarType {
-    /// `<Real>`.
-    Real,
-    /// `<Integer>` (also `<Enumeration>`, which FMI 2.0 accesses as an integer).
-    Integer,
-    /// `<Boolean>`.
-    Boolean,
-    /// `<String>`.
-    String,
-}
-
-impl VarType {
-    /// The element name.
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Real => "Real",
-            Self::Integer => "Integer",
-            Self::Boolean => "Boolean",
-            Self::String => "String",
-        }
-    }
-}
+/// A variable's type: the export layer's (`<Enumeration>` is read as `Integer`, which FMI 2.0
+/// accesses it as).
+pub use amsim_fmi2::variable::VarType;
 
 /// One `<ScalarVariable>`.
 #[derive(Debug, Clone, PartialEq)]

@@ -111,7 +111,7 @@ pub fn wire(d: &ModelDescription, req: &Request<'_>) -> Result<Wiring, WiringErr
                 Some(val) => w.params.push((name.clone(), v.vr, val)),
                 None => problems.push(format!(
                     "--fmu-param {name}={text}: `{text}` is not a valid {} value",
-                    v.ty.name()
+                    v.ty.xml()
                 )),
             },
         }
@@ -139,8 +139,8 @@ pub fn wire(d: &ModelDescription, req: &Request<'_>) -> Result<Wiring, WiringErr
             Some(i) if req.sources[i].ty != v.ty => problems.push(format!(
                 "input `{}` is {} but the signal `{column}` is {}",
                 v.name,
-                v.ty.name(),
-                req.sources[i].ty.name()
+                v.ty.xml(),
+                req.sources[i].ty.xml()
             )),
             Some(i) => match v.ty {
                 VarType::Real => w.real_inputs.push((v.vr, i)),
@@ -148,14 +148,14 @@ pub fn wire(d: &ModelDescription, req: &Request<'_>) -> Result<Wiring, WiringErr
                 _ => problems.push(format!(
                     "input `{}`: {} signals are not supported",
                     v.name,
-                    v.ty.name()
+                    v.ty.xml()
                 )),
             },
             None => problems.push(format!(
                 "input `{}` ({}) is not connected: no signal `{column}` (signals: {}); rename with \
                  --map {}=SIGNAL or hold it with --fmu-param {}=VALUE",
                 v.name,
-                v.ty.name(),
+                v.ty.xml(),
                 names(req.sources.iter().map(|s| s.name)),
                 v.name,
                 v.name
@@ -174,9 +174,9 @@ pub fn wire(d: &ModelDescription, req: &Request<'_>) -> Result<Wiring, WiringErr
                 if v.ty != want.ty {
                     problems.push(format!(
                         "output `{fmu_name}` is {} but `{}` must be {}",
-                        v.ty.name(),
+                        v.ty.xml(),
                         want.name,
-                        want.ty.name()
+                        want.ty.xml()
                     ));
                 } else {
                     w.outputs.push((v.vr, i));
@@ -195,7 +195,7 @@ pub fn wire(d: &ModelDescription, req: &Request<'_>) -> Result<Wiring, WiringErr
             None if want.required => problems.push(format!(
                 "missing output `{}` ({}){}",
                 want.name,
-                want.ty.name(),
+                want.ty.xml(),
                 if fmu_name == want.name {
                     format!("; if the FMU names it otherwise, --map NAME={}", want.name)
                 } else {
