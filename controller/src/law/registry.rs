@@ -225,11 +225,8 @@ mod tests {
 
     #[test]
     fn names_labels_and_parsing_agree() {
-        assert_eq!(
-            ControllerKind::ALL[0],
-            ControllerKind::PAPER,
-            "texts say so"
-        );
+        // The paper's law is its CNGFTSM (paper §3), whatever order the table lists.
+        assert_eq!(ControllerKind::PAPER.label(), "CNGFTSM");
         for (i, k) in ControllerKind::ALL.into_iter().enumerate() {
             assert_eq!(ControllerKind::NAMES[i], k.name());
             assert_eq!(k.name().to_uppercase(), k.label());
