@@ -17,6 +17,10 @@
 //!   `amsim::study::run`, with its own split (loops, CSV tail, reports, plots).
 //! - `amsim simulate` / `amsim compare`: the release binary as a user runs it (process start,
 //!   scenario, everything written into a temporary `--out`).
+//! - `numpy loop (python process)`: issue 12's baseline, `python/baseline/paper_loop.py` (the
+//!   same run as a plain Python + NumPy scalar loop with its metrics, no files written) in the
+//!   `.venv` Python, skipped with a printed reason when that is missing; the ratios to
+//!   `amsim simulate` and to the loop alone are printed after the table.
 
 use amsim::plot_decimate::decimate;
 use amsim::scenario_source;
@@ -267,6 +271,7 @@ fn main() {
         "amsim compare (binary)",
         Box::new(binary(&["compare"], dirs[4].clone())),
     );
+    let numpy_loop_seconds = numpy_baseline::add_case(&mut add);
     for _ in 0..reps {
         for c in &mut cases {
             let t = Instant::now();
@@ -312,6 +317,7 @@ fn main() {
             med / base
         );
     }
+    numpy_baseline::report(&cases, &numpy_loop_seconds);
     for d in &dirs {
         remove(d);
     }
@@ -319,4 +325,88 @@ fn main() {
 
 fn remove(d: &Path) {
     let _ = std::fs::remove_dir_all(d);
+}
+
+/// Issue 12's NumPy baseline beside the other cases (a separate block: see the module doc).
+mod numpy_baseline {
+    use super::{median, Case};
+    use amsim::study;
+    use std::cell::RefCell;
+    use std::path::PathBuf;
+    use std::process::Command;
+    use std::rc::Rc;
+
+    const NAME: &str = "numpy loop (python process)";
+
+    /// Add the case through `add` if the `.venv` Python exists (else say why not); the loop
+    /// times the baseline reports of itself are collected in the returned vector.
+    pub fn add_case(
+        add: &mut impl FnMut(&'static str, Box<dyn FnMut() -> Option<study::Timings>>),
+    ) -> Rc<RefCell<Vec<f64>>> {
+        let loops = Rc::new(RefCell::new(Vec::new()));
+        let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+        let python = root.join(".venv/bin/python");
+        let script = root.join("python/baseline/paper_loop.py");
+        if !python.is_file() {
+            println!(
+                "numpy baseline skipped: {} is missing (bash scripts/python-env.sh creates it)",
+                python.display()
+            );
+            return loops;
+        }
+        let sink = loops.clone();
+        add(
+            NAME,
+            Box::new(move || {
+                let o = Command::new(&python)
+                    .arg(&script)
+                    .arg("--json")
+                    .output()
+                    .expect("python runs");
+                assert!(
+                    o.status.success(),
+                    "paper_loop.py: {}",
+                    String::from_utf8_lossy(&o.stderr)
+                );
+                let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("JSON");
+                sink.borrow_mut()
+                    .push(v["loop_seconds"].as_f64().expect("loop_seconds"));
+                None
+            }),
+        );
+        loops
+    }
+
+    /// Print the baseline against `amsim simulate` and against the loop alone (fastest and
+    /// median of each).
+    pub fn report(cases: &[Case], loops: &RefCell<Vec<f64>>) {
+        let stats = |name: &str| {
+            cases.iter().find(|c| c.name == name).map(|c| {
+                let min = c.times.iter().copied().fold(f64::INFINITY, f64::min);
+                (min, median(&c.times))
+            })
+        };
+        let (Some(numpy), Some(sim), Some(rust_loop)) = (
+            stats(NAME),
+            stats("amsim simulate (binary)"),
+            stats("loop alone"),
+        ) else {
+            return;
+        };
+        let l = loops.borrow();
+        let py_loop = (l.iter().copied().fold(f64::INFINITY, f64::min), median(&l));
+        println!(
+            "numpy baseline (fastest / median): process {:.3} / {:.3} s, its loop alone \
+             {:.3} / {:.3} s; amsim simulate (binary) is {:.1}x / {:.1}x faster than the \
+             process, the loop alone {:.0}x / {:.0}x faster than the NumPy loop",
+            numpy.0,
+            numpy.1,
+            py_loop.0,
+            py_loop.1,
+            numpy.0 / sim.0,
+            numpy.1 / sim.1,
+            py_loop.0 / rust_loop.0,
+            py_loop.1 / rust_loop.1
+        );
+    }
 }

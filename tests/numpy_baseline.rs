@@ -40,7 +40,10 @@ fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
     let rows = lines
         .map(|l| {
             l.split(',')
-                .map(|c| c.parse().unwrap_or_else(|_| panic!("{}: {c:?}", path.display())))
+                .map(|c| {
+                    c.parse()
+                        .unwrap_or_else(|_| panic!("{}: {c:?}", path.display()))
+                })
                 .collect()
         })
         .collect();
@@ -123,7 +126,14 @@ fn numpy_baseline_agrees_with_amsim_simulate_on_trajectory_and_metrics() {
     let out = dir.join("amsim");
     let every = EVERY.to_string();
     let o = Command::new(env!("CARGO_BIN_EXE_amsim"))
-        .args(["simulate", "-c", "cngftsm", "--quiet", "--csv-every", &every])
+        .args([
+            "simulate",
+            "-c",
+            "cngftsm",
+            "--quiet",
+            "--csv-every",
+            &every,
+        ])
         .arg("--out")
         .arg(&out)
         .output()
@@ -146,7 +156,10 @@ fn numpy_baseline_agrees_with_amsim_simulate_on_trajectory_and_metrics() {
         assert_eq!(a[0].to_bits(), b[0].to_bits(), "t");
     }
     let diffs = column_differences(&amsim_csv, &py_csv);
-    eprintln!("worst columns (max |amsim − numpy| / max |amsim|): {:?}", &diffs[..5]);
+    eprintln!(
+        "worst columns (max |amsim − numpy| / max |amsim|): {:?}",
+        &diffs[..5]
+    );
     for (name, rel) in &diffs {
         assert!(
             *rel <= REL_TOL,
@@ -162,16 +175,32 @@ fn numpy_baseline_agrees_with_amsim_simulate_on_trajectory_and_metrics() {
     // (amsim pointer, baseline pointer, digits printed)
     let printed: &[(&str, &str, usize)] = &[
         ("/figure10_y/convergence", "/figure10_y/convergence", 3),
-        ("/figure10_y/anti_interference", "/figure10_y/anti_interference", 5),
+        (
+            "/figure10_y/anti_interference",
+            "/figure10_y/anti_interference",
+            5,
+        ),
         ("/figure10_y/stability", "/figure10_y/stability", 5),
-        ("/figure10_y/anti_interference_late", "/figure10_y/anti_interference_late", 5),
-        ("/figure10_y/stability_late", "/figure10_y/stability_late", 5),
+        (
+            "/figure10_y/anti_interference_late",
+            "/figure10_y/anti_interference_late",
+            5,
+        ),
+        (
+            "/figure10_y/stability_late",
+            "/figure10_y/stability_late",
+            5,
+        ),
         ("/rho_max/approach", "/rho_max/approach", 4),
         ("/rho_max/tracking", "/rho_max/tracking", 4),
         ("/rho_max/stable_late", "/rho_max/stable_late", 4),
         ("/force/settle_time", "/force/settle_time", 3),
         ("/force/max_error_stable", "/force/max_error_stable", 4),
-        ("/observer/max_error_d_stable_late/2", "/observer/max_error_d_stable_late/2", 4),
+        (
+            "/observer/max_error_d_stable_late/2",
+            "/observer/max_error_d_stable_late/2",
+            4,
+        ),
         ("/observer/delay_d/2", "/observer/delay_d/2", 3),
     ];
     for &(a, b, digits) in printed {
