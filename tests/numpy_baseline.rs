@@ -274,6 +274,15 @@ fn numpy_baseline_refuses_what_it_does_not_implement() {
         assert!(err.contains(names), "{set}: {err}");
         assert!(o.stdout.is_empty(), "{set}: nothing runs");
     }
+    // A destabilised law (attitude γ negative) diverges within 0.1 s: exit 1 naming the time.
+    let o = baseline(&[
+        "--set",
+        "simulation.duration=1",
+        "--set",
+        "cngftsm.attitude.gamma=-80",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("the run diverged at t = "));
     let o = baseline(&["--scenario", "/nonexistent/scenario.toml"]);
     assert_eq!(o.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&o.stderr).contains("/nonexistent/scenario.toml"));

@@ -324,73 +324,81 @@ def simulate(sc: dict) -> tuple[np.ndarray, float]:
     rows = np.empty((n + 1, len(COLUMNS)))
     tilt_guard_hits = 0
     start = time.perf_counter()
-    for k in range(n + 1):
-        t = k * h
-        x, y, zz, ph, th, ps, vx, vy, vz, p, q, r = state
-        cph, sph = math.cos(ph), math.sin(ph)
-        cth, sth = math.cos(th), math.sin(th)
-        cps, sps = math.cos(ps), math.sin(ps)
-        # 2. The observer, advanced from t_{k-1} to t_k (input and measurement held at t_k).
-        if k > 0:
-            a = u_prev[0] / m
-            b_pos = (
-                a * (cph * sth * cps + sph * sps) - drag * vx,
-                a * (cph * sth * sps - sph * cps) - drag * vy,
-                a * cph * cth - drag * vz - g,
-            )
-            for i, (b, meas) in enumerate(zip(b_pos, (vx, vy, vz))):
-                z1, z2 = z[i]
-                z[i] = [p00 * z1 + p01 * z2 + pb0 * b + py0 * meas,
-                        p10 * z1 + p11 * z2 + pb1 * b + py1 * meas]  # fmt: skip
-            b_att = (l * u_prev[1] / ix, l * u_prev[2] / iy, l * u_prev[3] / iz)
-            for j, (b, meas) in enumerate(zip(b_att, (p, q, r))):
-                z1, z2 = z[3 + j]
-                z[3 + j] = [a00 * z1 + a01 * z2 + ab0 * b + ay0 * meas,
-                            a10 * z1 + a11 * z2 + ab1 * b + ay1 * meas]  # fmt: skip
-        dh = (z[0][1], z[1][1], z[2][1])
-        lh = (z[3][1], z[4][1], z[5][1])
-        # 3. The law.
-        force_mode = t >= f_start
-        f_d = min(f_rate * (t - f_start), f_max) if force_mode else 0.0
-        s_z, v_z = position_law(zz - zd, vz)
-        s_y, v_y = position_law(y - yd, vy)
-        u_z = drag * vz + g - (dh[2] + v_z)
-        u_y = drag * vy - (dh[1] + v_y)
-        tilt = cph * cth
-        if tilt < 1e-3:
-            tilt = 1e-3
-            tilt_guard_hits += 1
-        u1 = m * u_z / tilt
-        phi_d = math.asin(sat(-m * u_y / u1))
-        if force_mode:
-            s_x = 0.0
-            theta_d = math.atan(f_d / (m * g))
-            u_x = u1 * math.cos(phi_d) * math.sin(theta_d) / m
-        else:
-            s_x, v_x = position_law(x - xd0, vx)
-            u_x = drag * vx - (dh[0] + v_x)
-            theta_d = math.asin(sat(m * u_x / (u1 * math.cos(phi_d))))
-        s_ph, v_ph = attitude_law(ph - phi_d, p)
-        s_th, v_th = attitude_law(th - theta_d, q)
-        s_ps, v_ps = attitude_law(ps - psid, r)
-        u2 = -(lh[0] + v_ph) * ix / l
-        u3 = -(lh[1] + v_th) * iy / l
-        u4 = -(lh[2] + v_ps) * iz / l
-        rows[k] = (
-            t, x, y, zz, ph, th, ps, vx, vy, vz, p, q, r,
-            u1, u2, u3, u4, u_x, u_y, u_z, phi_d, theta_d,
-            m * g * math.tan(th), f_d, u1 * (cph * sth * cps + sph * sps),
-            dx(t), dy(t), dz(t), dh[0], dh[1], dh[2],
-            c_p * q * r + dphi(t), c_q * p * r + dth(t), c_r * p * q + dpsi(t),
-            lh[0], lh[1], lh[2],
-            s_x, s_y, s_z, s_ph, s_th, s_ps,
-        )  # fmt: skip
-        u_prev = (u1, u2, u3, u4)
-        # 4. The plant over [t_k, t_k + h] with the command held.
-        if k < n:
-            hs = h / substeps
-            for i in range(substeps):
-                state = rk4(t + i * hs, state, hs, u_prev)
+    done = 0  # rows logged
+    try:
+        for k in range(n + 1):
+            t = k * h
+            x, y, zz, ph, th, ps, vx, vy, vz, p, q, r = state
+            cph, sph = math.cos(ph), math.sin(ph)
+            cth, sth = math.cos(th), math.sin(th)
+            cps, sps = math.cos(ps), math.sin(ps)
+            # 2. The observer, advanced from t_{k-1} to t_k (input and measurement held at t_k).
+            if k > 0:
+                a = u_prev[0] / m
+                b_pos = (
+                    a * (cph * sth * cps + sph * sps) - drag * vx,
+                    a * (cph * sth * sps - sph * cps) - drag * vy,
+                    a * cph * cth - drag * vz - g,
+                )
+                for i, (b, meas) in enumerate(zip(b_pos, (vx, vy, vz))):
+                    z1, z2 = z[i]
+                    z[i] = [p00 * z1 + p01 * z2 + pb0 * b + py0 * meas,
+                            p10 * z1 + p11 * z2 + pb1 * b + py1 * meas]  # fmt: skip
+                b_att = (l * u_prev[1] / ix, l * u_prev[2] / iy, l * u_prev[3] / iz)
+                for j, (b, meas) in enumerate(zip(b_att, (p, q, r))):
+                    z1, z2 = z[3 + j]
+                    z[3 + j] = [a00 * z1 + a01 * z2 + ab0 * b + ay0 * meas,
+                                a10 * z1 + a11 * z2 + ab1 * b + ay1 * meas]  # fmt: skip
+            dh = (z[0][1], z[1][1], z[2][1])
+            lh = (z[3][1], z[4][1], z[5][1])
+            # 3. The law.
+            force_mode = t >= f_start
+            f_d = min(f_rate * (t - f_start), f_max) if force_mode else 0.0
+            s_z, v_z = position_law(zz - zd, vz)
+            s_y, v_y = position_law(y - yd, vy)
+            u_z = drag * vz + g - (dh[2] + v_z)
+            u_y = drag * vy - (dh[1] + v_y)
+            tilt = cph * cth
+            if tilt < 1e-3:
+                tilt = 1e-3
+                tilt_guard_hits += 1
+            u1 = m * u_z / tilt
+            phi_d = math.asin(sat(-m * u_y / u1))
+            if force_mode:
+                s_x = 0.0
+                theta_d = math.atan(f_d / (m * g))
+                u_x = u1 * math.cos(phi_d) * math.sin(theta_d) / m
+            else:
+                s_x, v_x = position_law(x - xd0, vx)
+                u_x = drag * vx - (dh[0] + v_x)
+                theta_d = math.asin(sat(m * u_x / (u1 * math.cos(phi_d))))
+            s_ph, v_ph = attitude_law(ph - phi_d, p)
+            s_th, v_th = attitude_law(th - theta_d, q)
+            s_ps, v_ps = attitude_law(ps - psid, r)
+            u2 = -(lh[0] + v_ph) * ix / l
+            u3 = -(lh[1] + v_th) * iy / l
+            u4 = -(lh[2] + v_ps) * iz / l
+            rows[k] = (
+                t, x, y, zz, ph, th, ps, vx, vy, vz, p, q, r,
+                u1, u2, u3, u4, u_x, u_y, u_z, phi_d, theta_d,
+                m * g * math.tan(th), f_d, u1 * (cph * sth * cps + sph * sps),
+                dx(t), dy(t), dz(t), dh[0], dh[1], dh[2],
+                c_p * q * r + dphi(t), c_q * p * r + dth(t), c_r * p * q + dpsi(t),
+                lh[0], lh[1], lh[2],
+                s_x, s_y, s_z, s_ph, s_th, s_ps,
+            )  # fmt: skip
+            done = k + 1
+            u_prev = (u1, u2, u3, u4)
+            # 4. The plant over [t_k, t_k + h] with the command held.
+            if k < n:
+                hs = h / substeps
+                for i in range(substeps):
+                    state = rk4(t + i * hs, state, hs, u_prev)
+    except (ValueError, OverflowError, ZeroDivisionError):
+        # A diverging state (inf, NaN, a zero thrust) reached a math function: the run ends
+        # here, the rows from this sample on are NaN.
+        rows[done:] = np.nan
+        rows[done:, 0] = np.arange(done, n + 1) * h
     elapsed = time.perf_counter() - start
     if tilt_guard_hits:
         print(f"tilt guard used at {tilt_guard_hits} samples", file=sys.stderr)
@@ -422,8 +430,18 @@ def best_delay(t, est, truth, start, max_delay, h):
     return int(np.argmin(sse)) * h
 
 
+def wmax(v: np.ndarray, mask: np.ndarray) -> float | None:
+    """max of ``v`` over the rows of ``mask`` (None if the run never reached the window)."""
+    return float(v[mask].max()) if mask.any() else None
+
+
+def mean3(vals: list[float | None]) -> float | None:
+    """The mean of three window values, None unless all three windows were reached."""
+    return None if any(v is None for v in vals) else float(np.mean(vals))
+
+
 def metrics(rows: np.ndarray, sc: dict) -> dict:
-    """The numbers `amsim simulate` prints for one run."""
+    """The numbers `amsim simulate` prints for one run (None: a window the run never reached)."""
     cfg, ref, h = sc["metrics"], sc["reference"], float(sc["simulation"]["h"])
     c = {name: rows[:, i] for name, i in COL.items()}
     t = c["t"]
@@ -443,78 +461,81 @@ def metrics(rows: np.ndarray, sc: dict) -> dict:
     settle = {}
     for band in cfg["settle_bands"]:
         settle[band] = {
-            name: first_after_last_bad(t[before], np.abs(e)[before] > band)
+            name: first_after_last_bad(t[before], ~(np.abs(e)[before] <= band))
             for name, e in (("x", ex), ("y", ey), ("z", ez), ("xyz", e3))
         }
     arm = cfg["arm_length"]
     ferr = np.abs(c["F"] - c["F_d"])
     after = t >= t0
-    bad_f = ferr[after] > cfg["force_tolerance"] * np.abs(c["F_d"][after])
-    stage3 = ("approach", "tracking", "stable")
-    stage3_late = ("approach", "tracking", "stable_late")
+    bad_f = ~(ferr[after] <= cfg["force_tolerance"] * np.abs(c["F_d"][after]))
     y = c["y"]
-    half_p2p = {w: 0.5 * (y[m].max() - y[m].min()) for w, m in win.items()}
-    eymax = {w: np.abs(ey)[m].max() for w, m in win.items()}
+    half_p2p = {
+        w: (0.5 * float(np.nanmax(y[m]) - np.nanmin(y[m])) if m.any() else None)
+        for w, m in win.items()
+    }
+    eymax = {w: wmax(np.abs(ey), m) for w, m in win.items()}
     late = win["stable_late"]
-    d_err = [
-        float(np.abs(c[f"Dhat_{a}_m"] - c[f"D{a}_m"])[late].max()) for a in ("x", "y", "z")
-    ]
-    l_err = [
-        float(np.abs(c[f"Lhat_{a}"] - c[f"L_{a}"])[late].max()) for a in ("phi", "theta", "psi")
-    ]
-    delay_d = [
-        best_delay(t, c[f"Dhat_{a}_m"], c[f"D{a}_m"], sl, cfg["max_delay"], h)
-        for a in ("x", "y", "z")
-    ]
-    delay_l = [
-        best_delay(t, c[f"Lhat_{a}"], c[f"L_{a}"], sl, cfg["max_delay"], h)
-        for a in ("phi", "theta", "psi")
-    ]
+    rho = {w: wmax(e3 if w == "approach" else eyz, m) for w, m in win.items()}
+    est_d = [(c[f"Dhat_{a}_m"], c[f"D{a}_m"]) for a in ("x", "y", "z")]
+    est_l = [(c[f"Lhat_{a}"], c[f"L_{a}"]) for a in ("phi", "theta", "psi")]
+    reached = bool(late.any())
+
+    def per_channel(pairs, f):
+        return [f(e, tr) for e, tr in pairs] if reached else None
+
+    def delay(e, tr):
+        return best_delay(t, e, tr, sl, cfg["max_delay"], h)
+
     band0 = cfg["settle_bands"][0]
     return {
         "settle": {str(b): v for b, v in settle.items()},
-        "rho_max": {
-            "approach": float(e3[win["approach"]].max() / arm),
-            "tracking": float(eyz[win["tracking"]].max() / arm),
-            "stable": float(eyz[win["stable"]].max() / arm),
-            "stable_late": float(eyz[late].max() / arm),
-        },
+        "rho_max": {w: (None if v is None else v / arm) for w, v in rho.items()},
         "force": {
             "settle_time": first_after_last_bad(t[after], bad_f),
-            "max_error_tracking": float(ferr[win["tracking"]].max()),
-            "max_error_stable": float(ferr[win["stable"]].max()),
-            "max_error_stable_late": float(ferr[late].max()),
+            "max_error_tracking": wmax(ferr, win["tracking"]),
+            "max_error_stable": wmax(ferr, win["stable"]),
+            "max_error_stable_late": wmax(ferr, late),
         },
         "figure10_y": {
             "convergence": settle[band0]["y"],
-            "anti_interference": float(np.mean([eymax[w] for w in stage3])),
-            "anti_interference_late": float(np.mean([eymax[w] for w in stage3_late])),
-            "stability": float(np.mean([half_p2p[w] for w in stage3])),
-            "stability_late": float(np.mean([half_p2p[w] for w in stage3_late])),
+            "anti_interference": mean3([eymax[w] for w in ("approach", "tracking", "stable")]),
+            "anti_interference_late": mean3(
+                [eymax[w] for w in ("approach", "tracking", "stable_late")]
+            ),
+            "stability": mean3([half_p2p[w] for w in ("approach", "tracking", "stable")]),
+            "stability_late": mean3([half_p2p[w] for w in ("approach", "tracking", "stable_late")]),
         },
         "observer": {
-            "max_error_d_stable_late": d_err,
-            "max_error_l_stable_late": l_err,
-            "delay_d": delay_d,
-            "delay_l": delay_l,
+            "max_error_d_stable_late": per_channel(est_d, lambda e, tr: wmax(np.abs(e - tr), late)),
+            "max_error_l_stable_late": per_channel(est_l, lambda e, tr: wmax(np.abs(e - tr), late)),
+            "delay_d": per_channel(est_d, delay),
+            "delay_l": per_channel(est_l, delay),
         },
     }
 
 
 def print_table(m: dict) -> None:
-    """The metrics in the layout of `amsim simulate`'s two tables."""
+    """The metrics in the layout of `amsim simulate`'s two tables ("-": window not reached)."""
     f10, rho, force, o = m["figure10_y"], m["rho_max"], m["force"], m["observer"]
+
+    def f(v, width, digits):
+        return f"{'-':>{width}}" if v is None else f"{v:>{width}.{digits}f}"
+
+    def z(key):
+        return None if o[key] is None else o[key][2]
+
     print("Figure 10 indices on y (numpy baseline):")
     print("convergence [s]  anti-interference [m]  stability [m]  (21-50 s) anti-int. [m]  "
           "stability [m]")  # fmt: skip
-    print(f"{f10['convergence']:>15.3f}  {f10['anti_interference']:>21.5f}  "
-          f"{f10['stability']:>13.5f}  {f10['anti_interference_late']:>22.5f}  "
-          f"{f10['stability_late']:>13.5f}")  # fmt: skip
+    print(f"{f(f10['convergence'], 15, 3)}  {f(f10['anti_interference'], 21, 5)}  "
+          f"{f(f10['stability'], 13, 5)}  {f(f10['anti_interference_late'], 22, 5)}  "
+          f"{f(f10['stability_late'], 13, 5)}")  # fmt: skip
     print("rho 3-10s  rho 10-20s  rho 21-50s  F ±5% from [s]  |F-Fd| 20-50s [N]  "
           "ESO z err [m/s²]  delay [s]")  # fmt: skip
-    print(f"{rho['approach']:>9.4f}  {rho['tracking']:>10.4f}  {rho['stable_late']:>10.4f}  "
-          f"{force['settle_time']:>14.3f}  {force['max_error_stable']:>17.4f}  "
-          f"{o['max_error_d_stable_late'][2]:>16.4f}  {o['delay_d'][2]:>9.3f}")  # fmt: skip
+    print(f"{f(rho['approach'], 9, 4)}  {f(rho['tracking'], 10, 4)}  "
+          f"{f(rho['stable_late'], 10, 4)}  {f(force['settle_time'], 14, 3)}  "
+          f"{f(force['max_error_stable'], 17, 4)}  {f(z('max_error_d_stable_late'), 16, 4)}  "
+          f"{f(z('delay_d'), 9, 3)}")  # fmt: skip
 
 
 def main(argv: list[str]) -> int:
@@ -536,8 +557,9 @@ def main(argv: list[str]) -> int:
         print(f"error: --dump-every {args.dump_every}: must be >= 1", file=sys.stderr)
         return 1
     rows, loop_s = simulate(sc)
-    if not np.all(np.isfinite(rows)):
-        bad = int(np.argmax(~np.all(np.isfinite(rows), axis=1)))
+    finite = np.all(np.isfinite(rows[:, 1:]), axis=1)
+    if not finite.all():
+        bad = int(np.argmax(~finite))
         print(f"error: the run diverged at t = {rows[bad, 0]} s", file=sys.stderr)
         return 1
     m = metrics(rows, sc)
