@@ -9,10 +9,17 @@
 //! not bit-identical: the difference starts at one ulp in a sine or an entry of Φ. Measured on
 //! the 501 compared rows of the 50 s run, the worst column differs by 8·10⁻¹³ of its own
 //! largest magnitude (the pitch channel's L̂_θ and q, in the approach transient at 0.8 s; the
-//! closed loop is contracting, so nothing grows over the 50 s). The tolerance is 10⁻⁹ of each column's largest
-//! magnitude: over 1000× that, so a machine with another libm stays inside, and far below any
-//! modelling difference — the negative control changes one gain by 0.1 % and must exceed it by
-//! orders of magnitude. The metrics must print the same digits as `amsim simulate`'s tables.
+//! loop is contracting after it, so nothing grows over the 50 s); at h = 2 ms with 3 RK4
+//! substeps, 2·10⁻¹¹. The tolerance is 10⁻⁹ of each column's largest magnitude: 50–1000× that,
+//! for a machine with another libm, and far below any modelling difference — the negative
+//! control changes one gain by 0.1 % and must exceed it by orders of magnitude. The metrics
+//! must print the same digits as `amsim simulate`'s tables.
+//!
+//! The approach transient is what amplifies the last ulp (from 10⁻¹⁶ at the first samples to
+//! the numbers above by 0.8 s). With other gains it amplifies more: η1 = −25 with the position
+//! λ = 12 reaches 3·10⁻⁶ by 0.8 s, growing from 10⁻¹⁶ like the others (not a model
+//! difference, which would show from the second sample). So the tolerance holds for the
+//! scenarios compared here, not for any scenario.
 
 mod common;
 
@@ -120,52 +127,68 @@ fn num(v: &serde_json::Value, pointer: &str) -> f64 {
         .unwrap_or_else(|| panic!("no number at {pointer}"))
 }
 
-#[test]
-fn numpy_baseline_agrees_with_amsim_simulate_on_trajectory_and_metrics() {
-    let dir = temp_dir("numpy-baseline", "agree");
-    let out = dir.join("amsim");
+/// Run `amsim simulate -c cngftsm` with `sets` (each `--set`) into `out`, every `EVERY`-th
+/// row to its CSV.
+fn run_amsim(out: &Path, sets: &[&str]) -> (Vec<String>, Vec<Vec<f64>>) {
     let every = EVERY.to_string();
-    let o = Command::new(env!("CARGO_BIN_EXE_amsim"))
-        .args([
-            "simulate",
-            "-c",
-            "cngftsm",
-            "--quiet",
-            "--csv-every",
-            &every,
-        ])
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .expect("amsim runs");
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_amsim"));
+    cmd.args([
+        "simulate",
+        "-c",
+        "cngftsm",
+        "--quiet",
+        "--csv-every",
+        &every,
+    ]);
+    for s in sets {
+        cmd.args(["--set", s]);
+    }
+    let o = cmd.arg("--out").arg(out).output().expect("amsim runs");
     assert!(
         o.status.success(),
         "amsim simulate: {}",
         String::from_utf8_lossy(&o.stderr)
     );
-    let amsim_csv = read_csv(&out.join("cngftsm.csv"));
-    let py_csv_path = dir.join("numpy.csv");
-    let py = run_baseline(&py_csv_path, &[]);
-    let py_csv = read_csv(&py_csv_path);
-    assert_eq!(num(&py, "/rows"), 50_001.0);
-    assert_eq!(py_csv.1.len(), 501);
-    assert_eq!(py_csv.0.len(), 43, "MODEL.md §9's 43 columns");
+    read_csv(&out.join("cngftsm.csv"))
+}
 
-    // The sample times are k·h in both, bit for bit.
-    for (a, b) in amsim_csv.1.iter().zip(&py_csv.1) {
-        assert_eq!(a[0].to_bits(), b[0].to_bits(), "t");
+/// Both trajectories have the same sample times, bit for bit, and every column agrees within
+/// [`REL_TOL`] of its scale.
+fn assert_trajectories_agree(
+    what: &str,
+    amsim: &(Vec<String>, Vec<Vec<f64>>),
+    numpy: &(Vec<String>, Vec<Vec<f64>>),
+) {
+    assert_eq!(numpy.0.len(), 43, "MODEL.md §9's 43 columns");
+    assert_eq!(amsim.1.len(), numpy.1.len(), "{what}: row counts");
+    for (a, b) in amsim.1.iter().zip(&numpy.1) {
+        assert_eq!(a[0].to_bits(), b[0].to_bits(), "{what}: t");
     }
-    let diffs = column_differences(&amsim_csv, &py_csv);
+    let diffs = column_differences(amsim, numpy);
     eprintln!(
-        "worst columns (max |amsim − numpy| / max |amsim|): {:?}",
+        "{what}: worst columns (max |amsim − numpy| / max |amsim|): {:?}",
         &diffs[..5]
     );
     for (name, rel) in &diffs {
         assert!(
             *rel <= REL_TOL,
-            "column {name}: amsim and the NumPy loop differ by {rel:e} of its scale (> {REL_TOL:e})"
+            "{what}, column {name}: amsim and the NumPy loop differ by {rel:e} of its scale \
+             (> {REL_TOL:e})"
         );
     }
+}
+
+#[test]
+fn numpy_baseline_agrees_with_amsim_simulate_on_trajectory_and_metrics() {
+    let dir = temp_dir("numpy-baseline", "agree");
+    let out = dir.join("amsim");
+    let amsim_csv = run_amsim(&out, &[]);
+    let py_csv_path = dir.join("numpy.csv");
+    let py = run_baseline(&py_csv_path, &[]);
+    let py_csv = read_csv(&py_csv_path);
+    assert_eq!(num(&py, "/rows"), 50_001.0);
+    assert_eq!(py_csv.1.len(), 501);
+    assert_trajectories_agree("paper", &amsim_csv, &py_csv);
 
     // The metrics: the digits `amsim simulate` prints, from its metrics.json.
     let m: serde_json::Value =
@@ -286,4 +309,28 @@ fn numpy_baseline_refuses_what_it_does_not_implement() {
     let o = baseline(&["--scenario", "/nonexistent/scenario.toml"]);
     assert_eq!(o.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&o.stderr).contains("/nonexistent/scenario.toml"));
+}
+
+/// Another sample period and RK4 substeps: the ESO's discretisation (Φ, Γ depend on h) and the
+/// substep times are checked too (h = 2 ms, 3 substeps, 20 s: 10 001 samples, every 100th).
+/// Measured: 2·10⁻¹¹ of the scale at worst (p), under the same tolerance.
+#[test]
+fn numpy_baseline_agrees_at_another_sample_period_with_substeps() {
+    let dir = temp_dir("numpy-baseline", "h2ms");
+    let sets = [
+        "simulation.h=0.002",
+        "simulation.substeps=3",
+        "simulation.duration=20",
+    ];
+    let amsim_csv = run_amsim(&dir.join("amsim"), &sets);
+    let py_csv_path = dir.join("numpy.csv");
+    let mut extra = Vec::new();
+    for s in &sets {
+        extra.extend(["--set", s]);
+    }
+    let py = run_baseline(&py_csv_path, &extra);
+    assert_eq!(num(&py, "/rows"), 10_001.0);
+    let py_csv = read_csv(&py_csv_path);
+    assert_eq!(py_csv.1.len(), 101);
+    assert_trajectories_agree("h = 2 ms, 3 substeps", &amsim_csv, &py_csv);
 }
