@@ -8,7 +8,8 @@
 # the IPC examples and python/amsim_ipc.py use to join an `amsim run`, tests/ipc_open.rs),
 # ecospy (the Ecos co-simulation engine, in process and one process per FMU through its
 # proxyfmu; its libecosc needs the Debian package libtbb12, which scripts/test.sh installs), and
-# pythonfmu (a third-party FMU exporter: tests/fmu_import.rs flies a PD law it packages).
+# pythonfmu (a third-party FMU exporter: tests/fmu_import.rs flies a PD law it packages), and
+# numpy (python/baseline/paper_loop.py, the independent NumPy loop of tests/numpy_baseline.rs).
 # Re-running it only installs what is missing or pinned differently.
 set -euo pipefail
 
@@ -26,6 +27,7 @@ pins=(
   "iceoryx2==0.10.0"
   "ecospy==0.7.2"
   "pythonfmu==0.7.0"
+  "numpy==2.4.6"
 )
 
 if [ ! -x "$venv/bin/python" ]; then
