@@ -7,7 +7,7 @@
 # cargo-zigbuild, so the FMU libraries need only glibc 2.17) and iceoryx2 (the Python binding
 # the IPC examples and python/amsim_ipc.py use to join an `amsim run`, tests/ipc_open.rs),
 # ecospy (the Ecos co-simulation engine, in process and one process per FMU through its
-# proxyfmu; its libecosc needs the Debian package libtbb12, which scripts/test.sh installs), and
+# proxyfmu; its libecosc needs the Debian package libtbb12, which scripts/test.sh installs),
 # pythonfmu (a third-party FMU exporter: tests/fmu_import.rs flies a PD law it packages), and
 # numpy (python/baseline/paper_loop.py, the independent NumPy loop of tests/numpy_baseline.rs).
 # Re-running it only installs what is missing or pinned differently.
