@@ -2,7 +2,7 @@
 //! `--map`, `--fmu-param`) and opening the FMUs they name, with every problem of both reported
 //! in one error before anything runs.
 
-use crate::fmu_side::{parse_pair, FmuSpec, PreparedFmu, Role};
+use amsim_fmu_cosim::{FmuSpec, PreparedFmu, Role};
 use crate::study::Fmus;
 use amsim_controller::Scenario;
 use anyhow::{bail, Result};
@@ -73,9 +73,26 @@ fn for_role(items: &[String], flag: &str, role: Role, both: bool) -> Result<Vec<
     Ok(out)
 }
 
+/// The FMU of `role` in `args`, as the spec a node gets (absolute path, its maps and
+/// parameters); `None` if `args` has none for `role`.
+pub fn spec_of(args: &FmuArgs, role: Role) -> Result<Option<FmuSpec>> {
+    let both = args.controller_fmu.is_some() && args.plant_fmu.is_some();
+    let path = match role {
+        Role::Controller => &args.controller_fmu,
+        Role::Plant => &args.plant_fmu,
+    };
+    let Some(path) = path else {
+        return Ok(None);
+    };
+    Ok(Some(FmuSpec {
+        path: std::path::absolute(path).unwrap_or_else(|_| path.clone()),
+        maps: for_role(&args.maps, "--map", role, both)?,
+        params: for_role(&args.params, "--fmu-param", role, both)?,
+    }))
+}
+
 /// Open and wire the FMUs of `args` for scenario `sc`.
 pub fn prepare(args: &FmuArgs, sc: &Scenario) -> Result<PreparedFmus> {
-    let both = args.controller_fmu.is_some() && args.plant_fmu.is_some();
     if args.controller_fmu.is_none() && args.plant_fmu.is_none() {
         if let Some(first) = args.maps.first().or(args.params.first()) {
             bail!("`{first}`: --map and --fmu-param need --controller-fmu or --plant-fmu");
@@ -84,15 +101,9 @@ pub fn prepare(args: &FmuArgs, sc: &Scenario) -> Result<PreparedFmus> {
     }
     let mut errors = Vec::new();
     let mut open = |path: &Option<PathBuf>, role: Role| -> Option<PreparedFmu> {
-        let path = path.as_ref()?;
-        let spec = (|| {
-            Ok::<_, anyhow::Error>(FmuSpec {
-                path: path.clone(),
-                maps: for_role(&args.maps, "--map", role, both)?,
-                params: for_role(&args.params, "--fmu-param", role, both)?,
-            })
-        })();
-        match spec.and_then(|s| PreparedFmu::prepare(&s, role, sc)) {
+        path.as_ref()?;
+        let spec = spec_of(args, role).map(|s| s.expect("the FMU is given"));
+        match spec.and_then(|s| Ok(PreparedFmu::prepare(&s, role, sc)?)) {
             Ok(p) => Some(p),
             Err(e) => {
                 errors.push(format!("{e:#}"));
@@ -106,4 +117,12 @@ pub fn prepare(args: &FmuArgs, sc: &Scenario) -> Result<PreparedFmus> {
         bail!("{}", errors.join("\n"));
     }
     Ok(PreparedFmus { controller, plant })
+}
+
+/// `--fmu-param`/`--map` text `NAME=VALUE` split at the first `=`.
+pub fn parse_pair(text: &str, flag: &str) -> Result<(String, String)> {
+    match text.split_once('=') {
+        Some((k, v)) if !k.is_empty() => Ok((k.to_string(), v.to_string())),
+        _ => bail!("{flag} `{text}`: expected NAME=VALUE"),
+    }
 }

@@ -13,41 +13,25 @@
 //! With amsim's own controller and plant FMUs every number is the in-process loop's, so the
 //! CSV is byte-identical to `amsim simulate`'s (tests/fmu_import.rs).
 
-use crate::fmu_side::{FmuController, FmuPlant, PreparedFmu};
-use amsim_controller::closed_loop::{assemble_sample, ControllerStack, PlantStack};
+use amsim_controller::closed_loop::{assemble_sample, ControllerStack};
+use amsim_controller::observer::Observer;
 use amsim_controller::reference::ReferenceConfig;
-use amsim_controller::signals::Command;
+use amsim_controller::signals::{Command, Estimates};
 use amsim_controller::{ControllerKind, Divergence, Sample, Scenario};
+use amsim_fmu_cosim::{FmuController, PlantSide, PreparedFmu};
 use amsim_fmu_import::ImportError;
 use amsim_plant::PlantParams;
 
-/// Why a run stopped before its end.
-#[derive(Debug, thiserror::Error)]
-pub enum Stop {
-    /// The state or the command became non-finite.
-    #[error(transparent)]
-    Diverged(#[from] Divergence),
-    /// An FMU call failed.
-    #[error("{0}")]
-    Fmu(#[from] ImportError),
-}
+pub use amsim_fmu_cosim::Stop;
 
 /// The controller side.
 #[derive(Debug)]
 pub enum ControllerSide {
     /// amsim's observer and law.
     Native(Box<ControllerStack>),
-    /// A controller FMU.
-    Fmu(Box<FmuController>),
-}
-
-/// The plant side.
-#[derive(Debug)]
-pub enum PlantSide {
-    /// amsim's plant.
-    Native(Box<PlantStack>),
-    /// A plant FMU.
-    Fmu(Box<FmuPlant>),
+    /// A controller FMU, with amsim's observer beside it unless the FMU has its own
+    /// estimator (docs/fmu-import.md).
+    Fmu(Box<FmuController>, Option<Box<Observer>>),
 }
 
 /// What one call of [`FmuLoop::step_logged`] gives.
@@ -62,6 +46,12 @@ pub enum StepResult {
     /// Every sample ran.
     Done,
 }
+
+/// The estimates given to a controller FMU that has its own estimator (no observer runs).
+const NO_ESTIMATES: Estimates = Estimates {
+    d_m: [f64::NAN; 3],
+    l: [f64::NAN; 3],
+};
 
 /// The FMU master's loop.
 #[derive(Debug)]
@@ -86,18 +76,19 @@ impl FmuLoop {
         plant: Option<&PreparedFmu>,
     ) -> Result<Self, ImportError> {
         let controller = match controller {
-            Some(p) => ControllerSide::Fmu(Box::new(FmuController::new(p)?)),
+            Some(p) => {
+                let observer =
+                    (!p.has_own_estimator()).then(|| Box::new(Observer::from_scenario(sc)));
+                ControllerSide::Fmu(Box::new(FmuController::new(p)?), observer)
+            }
             None => ControllerSide::Native(Box::new(ControllerStack::from_scenario(sc, kind))),
         };
-        let plant = match plant {
-            Some(p) => PlantSide::Fmu(Box::new(FmuPlant::new(p)?)),
-            None => PlantSide::Native(Box::new(PlantStack::from_scenario(sc))),
-        };
+        let plant = PlantSide::new(sc, plant)?;
         Ok(Self {
+            params: plant.params(sc),
             controller,
             plant,
             reference: sc.reference.clone(),
-            params: sc.true_plant(),
             applied: Command::default(),
             h: sc.simulation.h,
             k: 0,
@@ -114,7 +105,7 @@ impl FmuLoop {
     pub fn tilt_guard_hits(&self) -> u64 {
         match &self.controller {
             ControllerSide::Native(c) => c.law().snapshot().tilt_guard_hits,
-            ControllerSide::Fmu(_) => 0,
+            ControllerSide::Fmu(..) => 0,
         }
     }
 
@@ -125,19 +116,22 @@ impl FmuLoop {
             return StepResult::Done;
         }
         let t = k as f64 * self.h;
-        let (meas, truth, force_f) = match &mut self.plant {
-            PlantSide::Native(p) => (p.measure(k), p.truth(k), None),
-            PlantSide::Fmu(p) => match p.read(t) {
-                Ok(r) => (r.meas, r.truth, r.force_f),
-                Err(e) => return StepResult::Failed(e.into()),
-            },
+        let (meas, truth, force_f) = match self.plant.measure(k, t) {
+            Ok(r) => (r.meas, r.truth, r.force_f),
+            Err(e) => return StepResult::Failed(e.into()),
         };
         let out = match &mut self.controller {
             ControllerSide::Native(c) => c.sample(&meas, &self.applied),
-            ControllerSide::Fmu(c) => match c.sample(&meas, self.reference.at(meas.t)) {
-                Ok(o) => o,
-                Err(e) => return StepResult::Failed(e.into()),
-            },
+            ControllerSide::Fmu(c, observer) => {
+                let est = match observer {
+                    Some(o) => o.update(&meas, &self.applied),
+                    None => NO_ESTIMATES,
+                };
+                match c.sample(&meas, self.reference.at(meas.t), &est) {
+                    Ok(o) => o,
+                    Err(e) => return StepResult::Failed(e.into()),
+                }
+            }
         };
         let mut row = assemble_sample(&self.params, &meas, &truth, &out);
         if let Some(f) = force_f {
@@ -153,21 +147,10 @@ impl FmuLoop {
     }
 
     fn finish(&mut self, k: u64, t: f64, cmd: &Command) -> Result<(), Stop> {
-        const INPUTS: [&str; 4] = ["U1", "U2", "U3", "U4"];
-        if let Some(i) = cmd.u.iter().position(|v| !v.is_finite()) {
-            return Err(Divergence {
-                t,
-                k,
-                channel: INPUTS[i],
-            }
-            .into());
-        }
+        amsim_fmu_cosim::plant_side::check_command(k, t, cmd)?;
         if k < self.intervals {
-            match &mut self.plant {
-                PlantSide::Native(p) => p.advance(k, cmd)?,
-                PlantSide::Fmu(p) => p.advance(t, self.h, cmd)?,
-            }
-            if let ControllerSide::Fmu(c) = &mut self.controller {
+            self.plant.advance(k, t, self.h, cmd)?;
+            if let ControllerSide::Fmu(c, _) = &mut self.controller {
                 c.commit(t, self.h)?;
             }
         }

@@ -118,6 +118,9 @@ pub struct RunCmd {
     /// No progress line (it is shown only when stderr is a terminal).
     #[arg(long, short)]
     pub quiet: bool,
+    /// An imported FMU as the controller node's law or as the plant node (docs/fmu-import.md).
+    #[command(flatten)]
+    pub fmu: crate::fmu_cli::FmuArgs,
 }
 
 /// A role an outside process may play (CLI form).
@@ -255,6 +258,37 @@ pub fn run(cmd: &RunCmd) -> Result<ExitCode> {
         fifo: cmd.fifo,
     };
     let envelope = envelope(cmd, &loaded.scenario)?;
+    // Open and wire the FMUs here, so that every problem is one error before a node starts;
+    // the nodes open them again from the spec.
+    let (name, label) = {
+        let fmus = crate::fmu_cli::prepare(&cmd.fmu, &loaded.scenario)?;
+        match &fmus.controller {
+            Some(p) => {
+                let mut name = crate::study::file_safe(p.label());
+                if ControllerKind::ALL.iter().any(|k| k.name() == name) {
+                    name = format!("fmu_{name}");
+                }
+                (name, p.label().to_string())
+            }
+            None => (
+                cmd.controller.name().to_string(),
+                cmd.controller.label().to_string(),
+            ),
+        }
+    };
+    let fmus = amsim_ipc::spec::NodeFmus {
+        controller: crate::fmu_cli::spec_of(&cmd.fmu, crate::fmu_side::Role::Controller)?,
+        plant: crate::fmu_cli::spec_of(&cmd.fmu, crate::fmu_side::Role::Plant)?,
+    };
+    match (cmd.external, &fmus.controller, &fmus.plant) {
+        (Some(ExternalArg::Controller), Some(_), _) => {
+            bail!("--controller-fmu and --external controller: the controller is one or the other")
+        }
+        (Some(ExternalArg::Plant), _, Some(_)) => {
+            bail!("--plant-fmu and --external plant: the plant is one or the other")
+        }
+        _ => {}
+    }
     std::fs::create_dir_all(&cmd.out).with_context(|| format!("creating {}", cmd.out.display()))?;
     if !(cmd.join_timeout_s > 0.0 && cmd.join_timeout_s <= 3600.0) {
         bail!("--join-timeout-s must be within (0, 3600]");
@@ -287,8 +321,9 @@ pub fn run(cmd: &RunCmd) -> Result<ExitCode> {
             wait_for_taps: cmd.wait_for_taps,
         },
         envelope: Some(envelope),
+        fmus,
     };
-    let csv_path = cmd.out.join(format!("{}.csv", cmd.controller.name()));
+    let csv_path = cmd.out.join(format!("{name}.csv"));
     let json_path = cmd.out.join("run.json");
     // The outputs are written while the plant's log still exists: if writing fails, the log
     // stays for `--recover`.
@@ -326,7 +361,7 @@ pub fn run(cmd: &RunCmd) -> Result<ExitCode> {
         println!(
             "{} run of {}: {} of {} samples in {:.3} s ({:.0} samples/s)",
             mode.name(),
-            cmd.controller.label(),
+            label,
             p.rows_logged,
             p.samples_planned,
             p.loop_seconds,
@@ -395,8 +430,7 @@ pub fn run(cmd: &RunCmd) -> Result<ExitCode> {
     }
     if let Some(d) = r.plant.as_ref().and_then(|p| p.divergence.as_ref()) {
         eprintln!(
-            "error: {} {d}; the rows up to then are written",
-            cmd.controller.label()
+            "error: {label} {d}; the rows up to then are written"
         );
         return Ok(ExitCode::from(3));
     }

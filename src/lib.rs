@@ -8,9 +8,11 @@ pub mod bench_cli;
 pub mod csv;
 pub mod fmu_cli;
 pub mod fmu_loop;
-pub mod fmu_side;
-pub mod fmu_signals;
 pub mod ipc_cli;
+/// The FMU side of the loop (crate amsim-fmu-cosim, shared with the `amsim run` nodes).
+pub use amsim_fmu_cosim::side as fmu_side;
+/// What an imported FMU is wired to (crate amsim-fmu-cosim).
+pub use amsim_fmu_cosim::signals as fmu_signals;
 pub mod law_arg;
 pub mod plot_decimate;
 pub mod plots;

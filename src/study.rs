@@ -325,7 +325,7 @@ fn consume(
 }
 
 /// A file-safe name for `model` (letters, digits, `_`, `-`, `.`; others become `_`).
-fn file_safe(model: &str) -> String {
+pub fn file_safe(model: &str) -> String {
     let s: String = model
         .chars()
         .map(|c| {

@@ -68,6 +68,7 @@ fn opts(mode: Mode, sc: &Scenario, placement: Placement, out: &std::path::Path) 
         handshake_timeout: Duration::from_secs(30),
         service: Default::default(),
         envelope: None,
+        fmus: Default::default(),
     }
 }
 

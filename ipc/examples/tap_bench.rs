@@ -142,6 +142,7 @@ fn main() {
             exe: node_exe(),
             handshake_timeout: Duration::from_secs(30),
             envelope: None,
+            fmus: Default::default(),
             service: ServiceOptions {
                 domain: Some(name.clone()),
                 wait_for_taps: usize::from(tapped),

@@ -43,6 +43,12 @@ pub enum IpcError {
         #[source]
         source: amsim_controller::ScenarioError,
     },
+    /// The node's imported FMU does not open or wire (docs/fmu-import.md).
+    #[error(transparent)]
+    FmuPrepare(#[from] amsim_fmu_cosim::PrepareError),
+    /// A call into the node's imported FMU failed (the message names the FMU and the call).
+    #[error(transparent)]
+    FmuCall(#[from] amsim_fmu_import::ImportError),
     /// A run specification is invalid (what is wrong, for people).
     #[error("invalid run specification: {0}")]
     Spec(String),

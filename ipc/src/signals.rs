@@ -1,12 +1,23 @@
 //! SIGINT / SIGTERM handling of our own (iceoryx2's is disabled): the handler sets a flag and,
-//! installed without `SA_RESTART`, interrupts blocking waits so loops notice at once.
+//! installed without `SA_RESTART`, interrupts blocking waits so loops notice at once. A node
+//! whose imported FMU is inside a call when the signal comes cannot notice the flag (the FMU
+//! may never return): it reports the FMU and the call as blocked and exits at once.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
 static STOP: AtomicBool = AtomicBool::new(false);
 
-extern "C" fn on_signal(_: libc::c_int) {
+extern "C" fn on_signal(sig: libc::c_int) {
     STOP.store(true, Ordering::SeqCst);
+    let why = if sig == libc::SIGINT {
+        "it had not returned when SIGINT came"
+    } else {
+        "it had not returned when SIGTERM came"
+    };
+    if amsim_fmu_import::crash::report_blocked(why) {
+        // SAFETY: _exit is async-signal-safe.
+        unsafe { libc::_exit(1) };
+    }
 }
 
 /// Install the handler for SIGINT and SIGTERM.

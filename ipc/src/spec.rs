@@ -3,7 +3,9 @@
 
 use crate::domain::Domain;
 use crate::error::{IpcError, Result};
+use crate::role::Role;
 use amsim_controller::{ControllerKind, Scenario};
+use amsim_fmu_cosim::FmuSpec;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -154,6 +156,27 @@ pub struct Placement {
     pub fifo: Option<i32>,
 }
 
+/// Imported FMUs that nodes run in place of amsim's law or plant (docs/fmu-import.md, "As a
+/// node"): the path, `--map` and `--fmu-param` of each, as the user gave them.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct NodeFmus {
+    /// The controller node runs this FMU instead of the law.
+    pub controller: Option<FmuSpec>,
+    /// The plant node runs this FMU instead of amsim's plant.
+    pub plant: Option<FmuSpec>,
+}
+
+impl NodeFmus {
+    /// The FMU of `role`'s node, if it runs one (the observer never does).
+    pub fn of(&self, role: Role) -> Option<&FmuSpec> {
+        match role {
+            Role::Controller => self.controller.as_ref(),
+            Role::Plant => self.plant.as_ref(),
+            Role::Observer => None,
+        }
+    }
+}
+
 /// Everything a node needs to know about its run (written by the orchestrator as JSON).
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct RunSpec {
@@ -177,6 +200,9 @@ pub struct RunSpec {
     /// scenario is then used).
     #[serde(default)]
     pub envelope: Option<Envelope>,
+    /// Imported FMUs run by the nodes (none in specs of older runs).
+    #[serde(default)]
+    pub fmus: NodeFmus,
 }
 
 impl RunSpec {
@@ -193,6 +219,18 @@ impl RunSpec {
         serde_json::from_str(&text).map_err(|e| IpcError::json(format!("{}", path.display()), e))
     }
 
+    /// The run's scratch directory (where the log is; removed by the orchestrator at the end,
+    /// whatever happened to the nodes): a node unpacks its FMU here.
+    pub fn scratch_dir(&self) -> &Path {
+        self.log_path.parent().unwrap_or(Path::new("."))
+    }
+
+    /// Where `role`'s node writes why it failed, for the orchestrator's report (an FMU call
+    /// that failed, crashed or blocked).
+    pub fn failure_path(&self, role: Role) -> PathBuf {
+        failure_file(self.scratch_dir(), role)
+    }
+
     /// Write as JSON to `path`.
     pub fn write(&self, path: &Path) -> Result<()> {
         let text = serde_json::to_string_pretty(self)
@@ -200,6 +238,11 @@ impl RunSpec {
         std::fs::write(path, text)
             .map_err(|e| IpcError::io(format!("writing {}", path.display()), e))
     }
+}
+
+/// The failure file of `role`'s node in the scratch directory `dir` ([`RunSpec::failure_path`]).
+pub fn failure_file(dir: &Path, role: Role) -> PathBuf {
+    dir.join(format!("{}-failure.txt", role.name()))
 }
 
 /// `scenario` as the TOML of [`RunSpec::scenario_toml`], checked to read back to the same

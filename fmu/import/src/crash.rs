@@ -7,24 +7,82 @@
 //! installed once, write `error: FMU `…` crashed in fmi2… (SIGNAL)` to stderr with `write(2)`
 //! (async-signal-safe) and `_exit(1)`. A fault outside any FMU call goes to the handler that was
 //! installed before (Rust's stack-overflow report, or the default action).
+//!
+//! The call under way is also published process-wide, so that a process whose FMU blocks in a
+//! call can say which when it is told to stop ([`report_blocked`], from a SIGTERM handler), and
+//! the reports can also go to a file ([`also_report_to`]: an amsim node's failure file, which
+//! the orchestrator reads).
 
 use std::cell::Cell;
 use std::ffi::c_int;
+use std::sync::atomic::{AtomicI32, AtomicPtr, AtomicUsize, Ordering};
 use std::sync::OnceLock;
 
-/// The prepared text of one instance: `error: FMU `<model>` crashed in `.
+/// The prepared texts of one instance: `error: FMU `<model>` crashed in ` and
+/// `error: FMU `<model>` blocked in `.
 #[derive(Debug)]
-pub struct Note(Box<[u8]>);
+pub struct Note(Box<[u8]>, Box<[u8]>);
 
 impl Note {
     /// The note for FMU `model`.
     pub fn new(model: &str) -> Self {
-        Self(
-            format!("error: FMU `{model}` crashed in ")
+        let text = |what: &str| {
+            format!("error: FMU `{model}` {what} in ")
                 .into_bytes()
-                .into_boxed_slice(),
-        )
+                .into_boxed_slice()
+        };
+        Self(text("crashed"), text("blocked"))
     }
+}
+
+/// The note of the call under way in any thread (null: none), and its name.
+static IN_CALL: AtomicPtr<Note> = AtomicPtr::new(std::ptr::null_mut());
+static CALL_PTR: AtomicPtr<u8> = AtomicPtr::new(std::ptr::null_mut());
+static CALL_LEN: AtomicUsize = AtomicUsize::new(0);
+/// A file descriptor the reports also go to (-1: none).
+static ALSO: AtomicI32 = AtomicI32::new(-1);
+
+/// Also write the reports (without the `error: ` prefix) to `file`, kept open for the rest of
+/// the process's life (replacing an earlier one).
+pub fn also_report_to(file: std::fs::File) {
+    use std::os::fd::IntoRawFd;
+    let old = ALSO.swap(file.into_raw_fd(), Ordering::SeqCst);
+    if old >= 0 {
+        // SAFETY: closing a descriptor this module owned.
+        unsafe { libc::close(old) };
+    }
+}
+
+/// Write `parts` to stderr and (without the leading `error: `) to the report file.
+fn report(parts: &[&[u8]]) {
+    for (i, p) in parts.iter().enumerate() {
+        write_all(2, p);
+        let fd = ALSO.load(Ordering::SeqCst);
+        if fd >= 0 {
+            let p = if i == 0 {
+                p.strip_prefix(b"error: ").unwrap_or(p)
+            } else {
+                p
+            };
+            write_all(fd, p);
+        }
+    }
+}
+
+/// If some thread is inside an FMU call: report `error: FMU `…` blocked in fmi2… (<why>)` and
+/// return true. Async-signal-safe (only atomics and `write(2)`); for a SIGTERM handler of a
+/// process whose FMU may never return.
+pub fn report_blocked(why: &str) -> bool {
+    let note = IN_CALL.load(Ordering::SeqCst);
+    if note.is_null() {
+        return false;
+    }
+    let (ptr, len) = (CALL_PTR.load(Ordering::SeqCst), CALL_LEN.load(Ordering::SeqCst));
+    // SAFETY: the note outlives the call that published it (an instance owns its note and
+    // clears the slot when the call returns); the name is a `&'static str`.
+    let (note, call) = unsafe { (&*note, std::slice::from_raw_parts(ptr, len)) };
+    report(&[&note.1, call, b" (", why.as_bytes(), b")\n"]);
+    true
 }
 
 thread_local! {
@@ -40,6 +98,9 @@ impl Guard {
     #[inline]
     pub fn enter(note: &Note, call: &'static str) -> Self {
         CURRENT.with(|c| c.set((note as *const Note, call)));
+        CALL_PTR.store(call.as_ptr().cast_mut(), Ordering::Relaxed);
+        CALL_LEN.store(call.len(), Ordering::Relaxed);
+        IN_CALL.store((note as *const Note).cast_mut(), Ordering::Release);
         Self(())
     }
 }
@@ -48,6 +109,7 @@ impl Drop for Guard {
     #[inline]
     fn drop(&mut self) {
         CURRENT.with(|c| c.set((std::ptr::null(), "")));
+        IN_CALL.store(std::ptr::null_mut(), Ordering::Release);
     }
 }
 
@@ -62,10 +124,10 @@ const SIGNALS: [(c_int, &str); 5] = [
 /// The handlers that were installed before ours, per entry of [`SIGNALS`].
 static PREVIOUS: OnceLock<[libc::sigaction; 5]> = OnceLock::new();
 
-fn write_all(bytes: &[u8]) {
-    // SAFETY: write(2) on stderr with a valid buffer is async-signal-safe.
+fn write_all(fd: c_int, bytes: &[u8]) {
+    // SAFETY: write(2) with a valid buffer is async-signal-safe.
     unsafe {
-        libc::write(2, bytes.as_ptr().cast(), bytes.len());
+        libc::write(fd, bytes.as_ptr().cast(), bytes.len());
     }
 }
 
@@ -84,11 +146,13 @@ extern "C" fn handler(sig: c_int, _info: *mut libc::siginfo_t, _ctx: *mut libc::
     // SAFETY: the note outlives the guard that published it (the instance owns both the note
     // and the call).
     let note = unsafe { &*note };
-    write_all(&note.0);
-    write_all(call.as_bytes());
-    write_all(b" (");
-    write_all(idx.map_or("signal", |i| SIGNALS[i].1).as_bytes());
-    write_all(b"); the run is lost\n");
+    report(&[
+        &note.0,
+        call.as_bytes(),
+        b" (",
+        idx.map_or("signal", |i| SIGNALS[i].1).as_bytes(),
+        b"); the run is lost\n",
+    ]);
     // SAFETY: _exit is async-signal-safe.
     unsafe { libc::_exit(1) };
 }

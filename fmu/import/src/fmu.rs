@@ -25,8 +25,15 @@ pub struct Fmu {
 }
 
 impl Fmu {
-    /// Unpack the FMU at `path`, parse its description and load its linux64 library.
+    /// Unpack the FMU at `path` (into the system's temporary directory), parse its
+    /// description and load its linux64 library.
     pub fn open(path: &Path) -> Result<Self, ImportError> {
+        Self::open_in(path, &std::env::temp_dir())
+    }
+
+    /// [`Self::open`], unpacking into a new directory under `parent` (e.g. a run's scratch
+    /// directory, removed by whoever owns it even if this process is killed).
+    pub fn open_in(path: &Path, parent: &Path) -> Result<Self, ImportError> {
         let file = std::fs::File::open(path).map_err(|source| ImportError::Read {
             path: path.to_path_buf(),
             source,
@@ -42,7 +49,7 @@ impl Fmu {
         }
         let dir = tempfile::Builder::new()
             .prefix("amsim-fmu-")
-            .tempdir()
+            .tempdir_in(parent)
             .map_err(|e| ImportError::Unpack {
                 path: path.to_path_buf(),
                 reason: format!("cannot create a temporary directory: {e}"),

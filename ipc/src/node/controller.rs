@@ -4,6 +4,10 @@
 //!
 //! Its input is a pair: the observer's estimate of sample k (which wakes it) and the plant's
 //! measurement of the same sample (kept in a small ring by sample index).
+//!
+//! With a controller FMU in the run spec, the FMU is the law (amsim_fmu_cosim's
+//! `FmuController`, the in-process master's step): measurement, references and the observer
+//! node's estimates set, the command read, sent, then `fmi2DoStep` commits the sample.
 
 use super::context::Context;
 use super::event_loop::{Flow, Node};
@@ -13,7 +17,9 @@ use crate::payload::{check_layout, CommandMsg, EstimateMsg, MeasurementMsg};
 use crate::role::Role;
 use crate::services::{Intake, Outlet, COMMAND, ESTIMATE, MEASUREMENT};
 use crate::spec::Mode;
+use amsim_controller::reference::ReferenceConfig;
 use amsim_controller::ControllerStack;
+use amsim_fmu_cosim::FmuController;
 use std::collections::VecDeque;
 use std::time::{Duration, Instant};
 
@@ -24,12 +30,20 @@ const RING: usize = 16;
 /// took the estimate (ns).
 pub type Matched = (MeasurementMsg, EstimateMsg, u64);
 
+/// What computes the command.
+enum Law {
+    /// amsim's law.
+    Native(Box<ControllerStack>),
+    /// A controller FMU, the scenario's references, the sample count and period.
+    Fmu(Box<FmuController>, ReferenceConfig, u64, f64),
+}
+
 /// The controller role.
 pub struct ControllerNode {
     meas_in: Intake<MeasurementMsg>,
     est_in: Intake<EstimateMsg>,
     outlet: Outlet<CommandMsg>,
-    stack: ControllerStack,
+    law: Law,
     lockstep: bool,
     watchdog: Duration,
     ring: [Option<MeasurementMsg>; RING],
@@ -47,13 +61,24 @@ impl Node for ControllerNode {
         let meas_in = Intake::<MeasurementMsg>::open(&ctx.node, MEASUREMENT)?;
         let est_in = Intake::<EstimateMsg>::open(&ctx.node, ESTIMATE)?;
         let outlet = Outlet::<CommandMsg>::open(&ctx.node, COMMAND)?;
-        // The one call into the controller crate to build the role's state.
-        let stack = ControllerStack::from_scenario(&ctx.scenario, ctx.spec.controller);
+        // The one call into the controller crate (or the FMU side) to build the role's state.
+        let law = match super::fmu::open(ctx)? {
+            Some(fmu) => Law::Fmu(
+                Box::new(FmuController::new(&fmu)?),
+                ctx.scenario.reference.clone(),
+                ctx.scenario.intervals(),
+                ctx.scenario.simulation.h,
+            ),
+            None => Law::Native(Box::new(ControllerStack::from_scenario(
+                &ctx.scenario,
+                ctx.spec.controller,
+            ))),
+        };
         Ok(Self {
             meas_in,
             est_in,
             outlet,
-            stack,
+            law,
             lockstep: ctx.spec.mode == Mode::Lockstep,
             watchdog: ctx.watchdog(),
             ring: [None; RING],
@@ -94,11 +119,24 @@ impl Node for ControllerNode {
     fn on_input(&mut self, (m, est, recv): Matched) -> Result<Flow> {
         // The one call into the controller crate per sample: the composition the in-process
         // loop uses (the scenario's references, then the law on the measurement and estimates).
-        let out = self.stack.control(&m.measurement(), est.estimates());
+        let meas = m.measurement();
+        let out = match &mut self.law {
+            Law::Native(stack) => stack.control(&meas, est.estimates()),
+            Law::Fmu(fmu, reference, _, _) => {
+                fmu.sample(&meas, reference.at(meas.t), &est.estimates())?
+            }
+        };
         let mut msg = CommandMsg::new(est.k, est.t, &out, &est);
         msg.ctl_recv_ns = recv;
         msg.sent_ns = now_ns();
         self.outlet.send(msg)?;
+        if let Law::Fmu(fmu, _, intervals, h) = &mut self.law {
+            // Step 4 for the controller FMU, after the command is on its way (none after the
+            // last sample), at the sample's time as the in-process master steps it.
+            if est.k < *intervals {
+                fmu.commit(est.k as f64 * *h, *h)?;
+            }
+        }
         Ok(Flow::next(est.k + 1))
     }
 

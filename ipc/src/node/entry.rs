@@ -60,6 +60,12 @@ pub fn main_exit_code(role: Role, spec_path: &Path) -> u8 {
         }
         Err(e) => {
             eprintln!("error: {role} node: {e}");
+            if matches!(e, IpcError::FmuPrepare(_) | IpcError::FmuCall(_)) {
+                // The orchestrator adds the node's own account to its report.
+                if let Some(dir) = spec_path.parent() {
+                    let _ = std::fs::write(crate::spec::failure_file(dir, role), e.to_string());
+                }
+            }
             1
         }
     }

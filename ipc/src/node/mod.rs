@@ -6,12 +6,14 @@
 //! - [`event_loop`]: the [`Node`] trait, [`Context::next_input`] and [`serve`].
 //! - [`plant`], [`observer`], [`controller`]: the three roles; [`plant_report`]: what the
 //!   plant reports.
+//! - [`fmu`]: an imported FMU in place of the law or the plant.
 //! - [`entry`]: a node process's `main` (arguments, exit status).
 
 pub mod context;
 pub mod controller;
 pub mod entry;
 pub mod event_loop;
+pub mod fmu;
 pub mod observer;
 pub mod plant;
 pub mod plant_report;

@@ -8,6 +8,10 @@
 //! outside ends the run as the failure of the controller node that sent it (policy `stop`), or
 //! is clamped and counted (policy `clamp`). A non-finite command that the controller's law
 //! computed (marked so by the controller) is the law's divergence, as in the in-process loop.
+//!
+//! With a plant FMU in the run spec, the FMU is the plant (amsim_fmu_cosim's `PlantSide`, the
+//! in-process master's calls): its outputs read at each sample, the command set and
+//! `fmi2DoStep` over the interval.
 
 use super::context::Context;
 use super::event_loop::{Flow, Node};
@@ -25,8 +29,10 @@ use crate::services::{
     PROGRESS_EVERY,
 };
 use crate::spec::{CommandPolicy, Envelope, Mode, Timing};
-use amsim_controller::closed_loop::{assemble_sample, ControllerOutput, PlantStack};
+use amsim_controller::closed_loop::{assemble_sample, ControllerOutput};
 use amsim_controller::Divergence;
+use amsim_fmu_cosim::{PlantSide, Stop};
+use amsim_plant::PlantParams;
 use std::path::PathBuf;
 
 /// How long after go the realtime clock starts (the other nodes are already waiting).
@@ -42,7 +48,11 @@ pub struct PlantNode {
     telemetry: TelemetryOutlet,
     progress: ProgressBoard,
     log: AsyncLog,
-    plant: PlantStack,
+    plant: PlantSide,
+    /// The parameters of the log's derived columns.
+    params: PlantParams,
+    /// The sample period, s.
+    h: f64,
     intervals: u64,
     mode: Mode,
     timing: Timing,
@@ -73,7 +83,9 @@ impl Node for PlantNode {
         let telemetry = TelemetryOutlet::open(&ctx.node)?;
         let progress = ProgressBoard::open(&ctx.node)?;
         let log = AsyncLog::create(&ctx.spec.log_path)?;
-        let plant = PlantStack::from_scenario(&ctx.scenario);
+        let fmu = super::fmu::open(ctx)?;
+        let plant = PlantSide::new(&ctx.scenario, fmu.as_ref())?;
+        let params = plant.params(&ctx.scenario);
         let intervals = ctx.scenario.intervals();
         Ok(Self {
             outlet,
@@ -82,6 +94,8 @@ impl Node for PlantNode {
             progress,
             log,
             plant,
+            params,
+            h: ctx.scenario.simulation.h,
             intervals,
             mode: ctx.spec.mode,
             timing: ctx.spec.timing,
@@ -317,7 +331,7 @@ impl PlantNode {
                 Some(release + self.timing.deadline_ns)
             }
         };
-        let meas = self.plant.measure(k);
+        let meas = self.plant.measurement(k, k as f64 * self.h)?;
         self.outlet.send(MeasurementMsg {
             layout: LAYOUT_VERSION,
             _pad: 0,
@@ -338,23 +352,35 @@ impl PlantNode {
     /// loop's `finish`); then begin the next sample, or finish.
     fn end_sample(&mut self) -> Result<Flow> {
         let (k, out) = (self.k, self.held);
-        let meas = self.plant.measure(k);
-        let truth = self.plant.truth(k);
-        let row = assemble_sample(self.plant.plant().params(), &meas, &truth, &out);
+        let t = k as f64 * self.h;
+        let reading = self.plant.measure(k, t)?;
+        let mut row = assemble_sample(&self.params, &reading.meas, &reading.truth, &out);
+        if let Some(f) = reading.force_f {
+            row.F = f;
+        }
         self.log.push(&row);
         self.telemetry.send(TelemetryMsg::new(k, &row))?;
         let now = now_ns();
         if self.progress.due(now) {
             self.progress.write(k + 1, &self.report, &self.hists, now);
         }
-        let step = if k < self.intervals {
-            self.plant.advance(k, &out.command)
-        } else {
-            self.plant.check_command(k, &out.command)
+        let fmu_state = match &self.plant {
+            // A plant FMU's state is checked as the in-process master checks it.
+            PlantSide::Fmu(_) => reading.truth.state.first_non_finite(),
+            PlantSide::Native(_) => None,
         };
-        if let Err(d) = step {
-            self.divergence = Some(d);
-            return Ok(Flow::Finished);
+        let step = match fmu_state {
+            Some(channel) => Err(Stop::Diverged(Divergence { t, k, channel })),
+            None if k < self.intervals => self.plant.advance(k, t, self.h, &out.command),
+            None => self.plant.check_last(k, t, &out.command).map_err(Stop::from),
+        };
+        match step {
+            Ok(()) => {}
+            Err(Stop::Diverged(d)) => {
+                self.divergence = Some(d);
+                return Ok(Flow::Finished);
+            }
+            Err(Stop::Fmu(e)) => return Err(e.into()),
         }
         if k == self.intervals {
             return Ok(Flow::Finished);

@@ -21,6 +21,9 @@ use crate::spec::{self, RunSpec};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
+/// How long a node that ignored the stop gets to report after SIGTERM before it is killed.
+const BLOCKED_GRACE: Duration = Duration::from_millis(500);
+
 /// While supervising, the status boards are read every this many polls.
 const STATUS_EVERY: u64 = 16;
 
@@ -89,6 +92,7 @@ impl Run {
                 opts.envelope
                     .unwrap_or_else(|| crate::spec::Envelope::default_for(&opts.scenario)),
             ),
+            fmus: opts.fmus.clone(),
         };
         // From here on, dropping `run` cleans up whatever exists.
         let mut run = Self {
@@ -388,6 +392,12 @@ impl Run {
             self.poll_exits(Stage::Stopping);
             std::thread::sleep(POLL);
         }
+        if self.children.any_running() {
+            // A node that did not stop may be blocked inside its FMU: SIGTERM lets it say in
+            // which call (ipc/src/signals.rs) before it is killed.
+            self.children.terminate();
+            self.children.reap(BLOCKED_GRACE);
+        }
         self.children.reap(Duration::ZERO);
         if self.failure.is_none() && !self.interrupted {
             // The plant ended; did it end well?
@@ -483,6 +493,14 @@ impl Run {
                 f.cause = format!("{}: {why}", f.cause);
             }
         }
+        if let Some(f) = self.failure.as_mut() {
+            // The node's own account (an FMU call that failed, crashed or blocked).
+            let own = std::fs::read_to_string(self.spec.failure_path(f.node)).unwrap_or_default();
+            let own = own.trim();
+            if !own.is_empty() && !f.cause.contains(own) {
+                f.cause = format!("{}: {own}", f.cause);
+            }
+        }
         self.domain.remove_resources();
         let report = RunReport {
             controller: self.opts.controller,
@@ -492,6 +510,7 @@ impl Run {
             domain_prefix: self.domain.prefix.clone(),
             domain_name: self.domain.name.clone(),
             external,
+            fmus: self.opts.fmus.clone(),
             taps_at_go: self.taps,
             wall_seconds: self.started.elapsed().as_secs_f64(),
             handshake_ms: self.handshake_ms,

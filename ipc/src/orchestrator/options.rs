@@ -1,7 +1,7 @@
 //! What to run (`RunOptions`) and the orchestrator's fixed timing.
 
 use crate::role::Role;
-use crate::spec::{Envelope, Mode, Placement, Timing};
+use crate::spec::{Envelope, Mode, NodeFmus, Placement, Timing};
 use amsim_controller::{ControllerKind, Scenario};
 use std::path::PathBuf;
 use std::time::Duration;
@@ -34,6 +34,8 @@ pub struct RunOptions {
     pub service: ServiceOptions,
     /// The commands the plant accepts; `None`: [`Envelope::default_for`] the scenario.
     pub envelope: Option<Envelope>,
+    /// Imported FMUs the controller and plant nodes run (`--controller-fmu`, `--plant-fmu`).
+    pub fmus: NodeFmus,
 }
 
 /// How outside processes join a run (docs/ipc-protocol.md).

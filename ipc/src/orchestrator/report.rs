@@ -83,6 +83,9 @@ pub struct RunReport {
     pub domain_name: Option<String>,
     /// The role played by an outside process (`--external`), if any.
     pub external: Option<Role>,
+    /// Imported FMUs the controller and plant nodes ran (`controller` above is then not the
+    /// law of a controller FMU run).
+    pub fmus: crate::spec::NodeFmus,
     /// Taps attached to `amsim/telemetry` at go (counted with `--wait-for-taps` only).
     pub taps_at_go: usize,
     /// Wall time of the whole run including start-up and shutdown, s.

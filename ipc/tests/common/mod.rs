@@ -67,6 +67,7 @@ pub fn options(mode: Mode, kind: ControllerKind, sc: Scenario, out: &Path) -> Ru
         handshake_timeout: Duration::from_secs(30),
         service: Default::default(),
         envelope: None,
+        fmus: Default::default(),
     }
 }
 

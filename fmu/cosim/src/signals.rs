@@ -1,11 +1,11 @@
 //! What an imported FMU is wired to, by name (docs/fmu-import.md): a controller FMU's inputs
 //! are the measured state `x … r`, `F_meas`, the time `t` and the references `x_d, y_d, z_d,
 //! psi_d, F_d, dF_d, force_mode` (also under amsim's controller FMU's names `F_d_ref,
-//! dF_d_ref`); its outputs `U1 … U4` (required) and the optional diagnostic CSV columns. A
+//! dF_d_ref`) and amsim's observer's estimates `Dhat_x_m … Lhat_psi`; its outputs `U1 … U4` (required) and the optional diagnostic CSV columns. A
 //! plant FMU takes `U1 … U4` and gives `x … r` (required), `F_meas, F, F_contact, Dx_m … Dz_m,
 //! L_phi … L_psi` (optional).
 
-use amsim_controller::signals::{Command, Measurement, ReferenceSample};
+use amsim_controller::signals::{Command, Estimates, Measurement, ReferenceSample};
 use amsim_fmu_import::wiring::{Source, Wanted};
 use amsim_fmu_import::VarType;
 
@@ -57,10 +57,21 @@ pub const CONTROLLER_SOURCES: &[Source<'static>] = &[
         name: "force_mode",
         ty: VarType::Boolean,
     },
+    real("Dhat_x_m"),
+    real("Dhat_y_m"),
+    real("Dhat_z_m"),
+    real("Lhat_phi"),
+    real("Lhat_theta"),
+    real("Lhat_psi"),
 ];
 
-/// The values of [`CONTROLLER_SOURCES`] (the Boolean `force_mode` as 0/1).
-pub fn controller_source_values(m: &Measurement, r: &ReferenceSample) -> [f64; 23] {
+/// The values of [`CONTROLLER_SOURCES`] (the Boolean `force_mode` as 0/1), with amsim's
+/// observer's estimates `e`.
+pub fn controller_source_values(
+    m: &Measurement,
+    r: &ReferenceSample,
+    e: &Estimates,
+) -> [f64; 29] {
     let s = &m.state.0;
     [
         s[0],
@@ -86,6 +97,12 @@ pub fn controller_source_values(m: &Measurement, r: &ReferenceSample) -> [f64; 2
         r.force,
         r.force_rate,
         f64::from(u8::from(r.force_mode)),
+        e.d_m[0],
+        e.d_m[1],
+        e.d_m[2],
+        e.l[0],
+        e.l[1],
+        e.l[2],
     ]
 }
 

@@ -1,16 +1,18 @@
 //! An imported FMU as one side of the loop: [`PreparedFmu`] opens and wires it (every wiring
 //! problem in one error, before anything runs), [`FmuController`] and [`FmuPlant`] run one
-//! instance each with the calls of MODEL.md §7 (measure → set → read → step).
+//! instance each with the calls of MODEL.md §7 (measure → set → read → step). The same types
+//! serve `amsim simulate` (in process) and the `amsim run` nodes.
 
-use crate::fmu_signals::{self as sig, ctl, plt};
+use crate::error::PrepareError;
+use crate::signals::{self as sig, ctl, plt};
 use amsim_controller::closed_loop::{ControllerOutput, Truth};
-use amsim_controller::signals::{Command, Measurement, ReferenceSample};
+use amsim_controller::signals::{Command, Estimates, Measurement, ReferenceSample};
 use amsim_controller::Scenario;
 use amsim_fmu_import::wiring::{self, Request, Wiring};
 use amsim_fmu_import::{Fmu, ImportError, Instance};
 use amsim_plant::State;
-use anyhow::{Context, Result};
-use std::path::PathBuf;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 /// Which side of the loop an FMU takes.
@@ -32,8 +34,8 @@ impl Role {
     }
 }
 
-/// What the user asked for one FMU.
-#[derive(Debug, Clone)]
+/// What the user asked for one FMU (also carried to a node in the run spec).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FmuSpec {
     /// The `.fmu` file.
     pub path: PathBuf,
@@ -92,8 +94,21 @@ impl PreparedFmu {
     /// like scalar scenario keys (`plant.m`, `cngftsm.position.lambda`, `simulation.h`, …)
     /// take the scenario's values, and a controller FMU's Boolean `external_references` is set
     /// true (it follows the references amsim feeds), unless `--fmu-param` sets them.
-    pub fn prepare(spec: &FmuSpec, role: Role, sc: &Scenario) -> Result<Self> {
-        let fmu = Fmu::open(&spec.path)?;
+    /// Unpacks into the system's temporary directory.
+    pub fn prepare(spec: &FmuSpec, role: Role, sc: &Scenario) -> Result<Self, PrepareError> {
+        Self::prepare_in(spec, role, sc, &std::env::temp_dir())
+    }
+
+    /// [`Self::prepare`], unpacking the FMU into a new directory under `parent` (a node puts it
+    /// in its run's scratch directory, which the orchestrator removes even if the node is
+    /// killed).
+    pub fn prepare_in(
+        spec: &FmuSpec,
+        role: Role,
+        sc: &Scenario,
+        parent: &Path,
+    ) -> Result<Self, PrepareError> {
+        let fmu = Fmu::open_in(&spec.path, parent)?;
         let h = sc.simulation.h;
         let mut defaults = scenario_values(sc);
         if role == Role::Controller {
@@ -116,7 +131,11 @@ impl PreparedFmu {
                 step: h,
             },
         )
-        .with_context(|| format!("{} FMU {}", role.name(), spec.path.display()))?;
+        .map_err(|wiring| PrepareError::Wiring {
+            role: role.name(),
+            path: spec.path.clone(),
+            wiring,
+        })?;
         Ok(Self {
             fmu: Arc::new(fmu),
             wiring,
@@ -206,6 +225,20 @@ pub struct FmuController {
     inst: Instance,
     ports: Ports,
     outputs: Vec<f64>,
+    own_estimator: bool,
+}
+
+impl PreparedFmu {
+    /// Whether this controller FMU has its own estimator: it has an output wired to one of
+    /// the estimate columns `Dhat_x_m … Lhat_psi` (docs/fmu-import.md). Otherwise amsim's
+    /// observer runs beside it, its estimates are offered as the FMU's inputs of those names
+    /// and logged.
+    pub fn has_own_estimator(&self) -> bool {
+        self.wiring
+            .outputs
+            .iter()
+            .any(|&(_, i)| (ctl::DHAT..ctl::LHAT + 3).contains(&i))
+    }
 }
 
 impl FmuController {
@@ -216,16 +249,26 @@ impl FmuController {
             ports: Ports::of(&p.wiring),
             // Diagnostics the FMU does not give are NaN in the log.
             outputs: vec![f64::NAN; sig::CONTROLLER_WANTED.len()],
+            own_estimator: p.has_own_estimator(),
         })
     }
 
-    /// Steps 2–3 at a sample: set the measurement and references, read the command.
+    /// Whether the FMU gives its own estimates ([`PreparedFmu::has_own_estimator`]).
+    pub fn has_own_estimator(&self) -> bool {
+        self.own_estimator
+    }
+
+    /// Steps 2–3 at a sample: set the measurement, the references and amsim's observer's
+    /// `estimates` (NaN when no observer runs: an FMU with its own estimator), read the
+    /// command. The output's estimates are the FMU's own if it has an estimator, else
+    /// `estimates`.
     pub fn sample(
         &mut self,
         meas: &Measurement,
         reference: ReferenceSample,
+        estimates: &Estimates,
     ) -> Result<ControllerOutput, ImportError> {
-        let values = sig::controller_source_values(meas, &reference);
+        let values = sig::controller_source_values(meas, &reference, estimates);
         self.ports.set(&mut self.inst, &values)?;
         self.ports.get(&mut self.inst, &mut self.outputs)?;
         let o = &self.outputs;
@@ -236,9 +279,13 @@ impl FmuController {
         }
         Ok(ControllerOutput {
             reference,
-            estimates: amsim_controller::signals::Estimates {
-                d_m: a3(ctl::DHAT),
-                l: a3(ctl::LHAT),
+            estimates: if self.own_estimator {
+                Estimates {
+                    d_m: a3(ctl::DHAT),
+                    l: a3(ctl::LHAT),
+                }
+            } else {
+                *estimates
             },
             command: Command {
                 u: [o[ctl::U], o[ctl::U + 1], o[ctl::U + 2], o[ctl::U + 3]],
@@ -317,13 +364,5 @@ impl FmuPlant {
         let values = sig::plant_source_values(cmd);
         self.ports.set(&mut self.inst, &values)?;
         self.inst.do_step(t, h)
-    }
-}
-
-/// `--fmu-param`/`--map` text `NAME=VALUE` split at the first `=`.
-pub fn parse_pair(text: &str, flag: &str) -> Result<(String, String)> {
-    match text.split_once('=') {
-        Some((k, v)) if !k.is_empty() => Ok((k.to_string(), v.to_string())),
-        _ => anyhow::bail!("{flag} `{text}`: expected NAME=VALUE"),
     }
 }
