@@ -8,7 +8,7 @@
 mod common;
 
 use amsim_plant::maths::cos;
-use common::fmus::{fmu, python, repo_root, rewrite_zip};
+use common::fmus::{fmu, pythonfmu_pd, rewrite_zip};
 use common::{amsim, temp_dir, Scratch};
 use std::path::{Path, PathBuf};
 use std::process::Output;
@@ -187,21 +187,6 @@ fn pd(row: &[f64], col: &dyn Fn(&str) -> usize, kp_pos: f64) -> [f64; 4] {
     ]
 }
 
-fn pythonfmu_pd(dir: &Path) -> PathBuf {
-    let py = python();
-    let src = repo_root().join("tests/fmu_py/pd_controller.py");
-    let o = std::process::Command::new(py.parent().unwrap().join("pythonfmu"))
-        .args(["build", "-f"])
-        .arg(&src)
-        .arg("-d")
-        .arg(dir)
-        .current_dir(dir)
-        .output()
-        .expect("pythonfmu runs");
-    ok(&o, "pythonfmu build");
-    dir.join("PdController.fmu")
-}
-
 #[test]
 fn a_pd_law_exported_by_pythonfmu_flies_in_simulate() {
     let dir = temp_dir("fmu-import", "pythonfmu");
@@ -252,7 +237,12 @@ fn a_pd_law_exported_by_pythonfmu_flies_in_simulate() {
         assert!((last[col(c)] - want).abs() < 0.01, "{c} = {}", last[col(c)]);
     }
     // Diagnostics it does not give are NaN, not made up.
-    assert!(last[col("Dhat_x_m")].is_nan());
+    assert!(last[col("s_x")].is_nan());
+    // It has no estimator: amsim's observer runs beside it, and its estimates of the
+    // (wind-free) disturbance are logged, the true ones being zero.
+    for c in ["Dhat_x_m", "Dhat_y_m", "Dhat_z_m"] {
+        assert!(last[col(c)].abs() < 0.05, "{c} = {}", last[col(c)]);
+    }
 }
 
 /// A copy of our controller FMU with `edit` applied to its entries.
@@ -455,63 +445,10 @@ fn an_fmu_that_fails_in_a_step_is_reported_naming_it_and_the_call() {
     assert!(dir.join("f/cngftsm.csv").is_file());
 }
 
-/// A minimal FMI 2.0 CS FMU in C whose `fmi2DoStep` calls `abort()` (as a Rust FMU does when
-/// a panic cannot unwind out of `extern "C"`): outputs U1 … U4, no inputs.
-const ABORTING_FMU_C: &str = r#"
-#include <stdlib.h>
-#include <stddef.h>
-typedef void *C;
-static int instance;
-C fmi2Instantiate(const char *n, int t, const char *g, const char *r, const void *f, int v, int l) { return &instance; }
-void fmi2FreeInstance(C c) {}
-int fmi2SetupExperiment(C c, int a, double b, double s, int d, double e) { return 0; }
-int fmi2EnterInitializationMode(C c) { return 0; }
-int fmi2ExitInitializationMode(C c) { return 0; }
-int fmi2Terminate(C c) { return 0; }
-int fmi2SetReal(C c, const unsigned *vr, size_t n, const double *v) { return 0; }
-int fmi2GetReal(C c, const unsigned *vr, size_t n, double *v) { for (size_t i = 0; i < n; i++) v[i] = 1.0; return 0; }
-int fmi2SetInteger(C c, const unsigned *vr, size_t n, const int *v) { return 0; }
-int fmi2GetInteger(C c, const unsigned *vr, size_t n, int *v) { return 0; }
-int fmi2SetBoolean(C c, const unsigned *vr, size_t n, const int *v) { return 0; }
-int fmi2GetBoolean(C c, const unsigned *vr, size_t n, int *v) { return 0; }
-int fmi2SetString(C c, const unsigned *vr, size_t n, const char *const *v) { return 0; }
-int fmi2DoStep(C c, double t, double h, int x) { abort(); }
-"#;
-
 #[test]
 fn an_fmu_that_aborts_in_a_step_is_reported_naming_it_and_the_call() {
-    use std::io::Write;
     let dir = temp_dir("fmu-import", "abort");
-    std::fs::write(dir.join("aborter.c"), ABORTING_FMU_C).unwrap();
-    let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
-    let o = std::process::Command::new(cc)
-        .args(["-shared", "-fPIC", "-o"])
-        .arg(dir.join("aborter.so"))
-        .arg(dir.join("aborter.c"))
-        .output()
-        .expect("a C compiler");
-    ok(&o, "cc");
-    let mut xml = String::from(
-        r#"<?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="aborter" guid="{0}">
-  <CoSimulation modelIdentifier="aborter" canHandleVariableCommunicationStepSize="true"/>
-  <ModelVariables>"#,
-    );
-    for (i, u) in ["U1", "U2", "U3", "U4"].iter().enumerate() {
-        xml += &format!(
-            "\n    <ScalarVariable name=\"{u}\" valueReference=\"{i}\" causality=\"output\"><Real/></ScalarVariable>"
-        );
-    }
-    xml += "\n  </ModelVariables>\n</fmiModelDescription>\n";
-    let fmu_path = dir.join("aborter.fmu");
-    let mut z = zip::ZipWriter::new(std::fs::File::create(&fmu_path).unwrap());
-    let opts = zip::write::SimpleFileOptions::default();
-    z.start_file("modelDescription.xml", opts).unwrap();
-    z.write_all(xml.as_bytes()).unwrap();
-    z.start_file("binaries/linux64/aborter.so", opts).unwrap();
-    z.write_all(&std::fs::read(dir.join("aborter.so")).unwrap())
-        .unwrap();
-    z.finish().unwrap();
+    let fmu_path = common::fmus::c_controller_fmu(&dir, "aborter", "abort();");
     // The crashed process cannot remove its unpacked FMU: let it unpack into the scratch
     // directory, which the test removes.
     let tmp = dir.to_str().unwrap().to_string();

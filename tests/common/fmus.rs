@@ -98,3 +98,87 @@ pub fn rewrite_zip(
     }
     zout.finish().unwrap();
 }
+
+/// A minimal FMI 2.0 CS controller FMU in C, `<dir>/<name>.fmu`: outputs U1 … U4 (all 1.0),
+/// no inputs, and `fmi2DoStep` with the C body `do_step` (e.g. `abort();` — as a Rust FMU does
+/// when a panic cannot unwind out of `extern "C"` — or `return 3;`, fmi2Error).
+pub fn c_controller_fmu(dir: &Path, name: &str, do_step: &str) -> PathBuf {
+    use std::io::Write;
+    let c = format!(
+        r#"
+#include <stdlib.h>
+#include <stddef.h>
+#include <unistd.h>
+typedef void *C;
+static int instance;
+C fmi2Instantiate(const char *n, int t, const char *g, const char *r, const void *f, int v, int l) {{ return &instance; }}
+void fmi2FreeInstance(C c) {{}}
+int fmi2SetupExperiment(C c, int a, double b, double s, int d, double e) {{ return 0; }}
+int fmi2EnterInitializationMode(C c) {{ return 0; }}
+int fmi2ExitInitializationMode(C c) {{ return 0; }}
+int fmi2Terminate(C c) {{ return 0; }}
+int fmi2SetReal(C c, const unsigned *vr, size_t n, const double *v) {{ return 0; }}
+int fmi2GetReal(C c, const unsigned *vr, size_t n, double *v) {{ for (size_t i = 0; i < n; i++) v[i] = 1.0; return 0; }}
+int fmi2SetInteger(C c, const unsigned *vr, size_t n, const int *v) {{ return 0; }}
+int fmi2GetInteger(C c, const unsigned *vr, size_t n, int *v) {{ return 0; }}
+int fmi2SetBoolean(C c, const unsigned *vr, size_t n, const int *v) {{ return 0; }}
+int fmi2GetBoolean(C c, const unsigned *vr, size_t n, int *v) {{ return 0; }}
+int fmi2SetString(C c, const unsigned *vr, size_t n, const char *const *v) {{ return 0; }}
+int fmi2DoStep(C c, double t, double h, int x) {{ {do_step} }}
+"#
+    );
+    let src = dir.join(format!("{name}.c"));
+    let lib = dir.join(format!("{name}.so"));
+    std::fs::write(&src, c).unwrap();
+    let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
+    let o = Command::new(cc)
+        .args(["-shared", "-fPIC", "-o"])
+        .arg(&lib)
+        .arg(&src)
+        .output()
+        .expect("a C compiler");
+    assert!(o.status.success(), "cc: {}", String::from_utf8_lossy(&o.stderr));
+    let mut xml = format!(
+        r#"<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="{name}" guid="{{0}}">
+  <CoSimulation modelIdentifier="{name}" canHandleVariableCommunicationStepSize="true"/>
+  <ModelVariables>"#
+    );
+    for (i, u) in ["U1", "U2", "U3", "U4"].iter().enumerate() {
+        xml += &format!(
+            "\n    <ScalarVariable name=\"{u}\" valueReference=\"{i}\" causality=\"output\"><Real/></ScalarVariable>"
+        );
+    }
+    xml += "\n  </ModelVariables>\n</fmiModelDescription>\n";
+    let fmu_path = dir.join(format!("{name}.fmu"));
+    let mut z = zip::ZipWriter::new(std::fs::File::create(&fmu_path).unwrap());
+    let opts = zip::write::SimpleFileOptions::default();
+    z.start_file("modelDescription.xml", opts).unwrap();
+    z.write_all(xml.as_bytes()).unwrap();
+    z.start_file(format!("binaries/linux64/{name}.so"), opts)
+        .unwrap();
+    z.write_all(&std::fs::read(&lib).unwrap()).unwrap();
+    z.finish().unwrap();
+    fmu_path
+}
+
+/// The PD law of tests/fmu_py/pd_controller.py built by pythonfmu (a different exporter) into
+/// `<dir>/PdController.fmu`.
+pub fn pythonfmu_pd(dir: &Path) -> PathBuf {
+    let py = python();
+    let src = repo_root().join("tests/fmu_py/pd_controller.py");
+    let o = Command::new(py.parent().unwrap().join("pythonfmu"))
+        .args(["build", "-f"])
+        .arg(&src)
+        .arg("-d")
+        .arg(dir)
+        .current_dir(dir)
+        .output()
+        .expect("pythonfmu runs");
+    assert!(
+        o.status.success(),
+        "pythonfmu build: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    dir.join("PdController.fmu")
+}
