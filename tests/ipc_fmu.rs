@@ -244,3 +244,40 @@ fn an_fmu_that_blocks_in_the_controller_node_is_reported_when_stopped() {
         &["stopped answering", "FMU `blocker` blocked in fmi2DoStep"],
     );
 }
+
+#[test]
+fn a_plant_fmu_that_refuses_a_step_in_the_plant_node_is_reported() {
+    let dir = temp_dir("ipc-fmu", "refuse");
+    let name = domain_name("fr");
+    let _tmp = TmpOf(tmp_of(&name));
+    // An absurd roll inertia: the plant FMU's state turns non-finite in the first step and it
+    // refuses the step (fmi2Discard).
+    let plant = fmu("amsim_plant");
+    let o = run(
+        &dir,
+        &name,
+        "o",
+        &[
+            "--plant-fmu",
+            plant.to_str().unwrap(),
+            "--fmu-param",
+            "plant.ix=1e-300",
+            "--set",
+            "simulation.duration=1",
+        ],
+    );
+    let t = text(&o);
+    assert_eq!(o.status.code(), Some(1), "{t}");
+    let line = t
+        .lines()
+        .find(|l| l.starts_with("error: node `plant`"))
+        .unwrap_or_else(|| panic!("no orchestrator error naming the plant node: {t}"));
+    assert!(
+        line.contains("FMU `amsim_plant`: fmi2DoStep(t = 0, h = 0.001) returned fmi2Discard"),
+        "{line}"
+    );
+    // The row of the sample before the refused step is kept.
+    let csv = std::fs::read_to_string(dir.join("o/cngftsm.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 2, "{csv}");
+    assert_clean(&dir, &name, "o");
+}
