@@ -2,9 +2,9 @@
 //! `--map`, `--fmu-param`) and opening the FMUs they name, with every problem of both reported
 //! in one error before anything runs.
 
-use amsim_fmu_cosim::{FmuSpec, PreparedFmu, Role};
 use crate::study::Fmus;
 use amsim_controller::Scenario;
+use amsim_fmu_cosim::{FmuSpec, PreparedFmu, Role};
 use anyhow::{bail, Result};
 use clap::Args;
 use std::path::PathBuf;

@@ -429,9 +429,7 @@ pub fn run(cmd: &RunCmd) -> Result<ExitCode> {
         return Ok(ExitCode::from(130));
     }
     if let Some(d) = r.plant.as_ref().and_then(|p| p.divergence.as_ref()) {
-        eprintln!(
-            "error: {label} {d}; the rows up to then are written"
-        );
+        eprintln!("error: {label} {d}; the rows up to then are written");
         return Ok(ExitCode::from(3));
     }
     Ok(ExitCode::SUCCESS)

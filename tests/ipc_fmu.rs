@@ -62,7 +62,11 @@ fn assert_clean(dir: &Path, name: &str, out: &str) {
         .map(|e| e.file_name().to_string_lossy().into_owned())
         .filter(|n| n.starts_with("amsim-fmu"))
         .collect();
-    assert!(left.is_empty(), "unpacked FMUs left in {}: {left:?}", tmp.display());
+    assert!(
+        left.is_empty(),
+        "unpacked FMUs left in {}: {left:?}",
+        tmp.display()
+    );
     if let Ok(rd) = std::fs::read_dir(dir.join(out)) {
         let scratch: Vec<String> = rd
             .flatten()
@@ -119,12 +123,18 @@ fn our_fmus_in_the_nodes_give_the_native_run_csv_byte_for_byte() {
         let o = run(&dir, &name, out, &[&args[..], &short[..]].concat());
         ok(&o, &format!("run {args:?}"));
         let got = std::fs::read(dir.join(out).join(csv)).unwrap();
-        assert!(got == want, "run {args:?}: {csv} differs from the native run's");
+        assert!(
+            got == want,
+            "run {args:?}: {csv} differs from the native run's"
+        );
         let report = run_json(&dir.join(out));
         let has = |role: &str| !report["fmus"][role].is_null();
         assert_eq!(
             (has("controller"), has("plant")),
-            (args.contains(&"--controller-fmu"), args.contains(&"--plant-fmu")),
+            (
+                args.contains(&"--controller-fmu"),
+                args.contains(&"--plant-fmu")
+            ),
             "run.json names the FMUs the nodes ran: {}",
             report["fmus"]
         );
@@ -136,9 +146,14 @@ fn our_fmus_in_the_nodes_give_the_native_run_csv_byte_for_byte() {
 fn the_pythonfmu_pd_law_flies_as_the_controller_node() {
     let dir = temp_dir("ipc-fmu", "pd");
     let pd = pythonfmu_pd(&dir);
-    let mut args: Vec<String> = ["--controller-fmu", pd.to_str().unwrap(), "--fmu-param", "kp_pos=6"]
-        .map(String::from)
-        .to_vec();
+    let mut args: Vec<String> = [
+        "--controller-fmu",
+        pd.to_str().unwrap(),
+        "--fmu-param",
+        "kp_pos=6",
+    ]
+    .map(String::from)
+    .to_vec();
     // The paper's take-off without its wind (a PD law has no disturbance rejection).
     for c in ["x", "y", "z", "phi", "theta", "psi"] {
         args.extend(["--set".to_string(), format!("disturbance.{c}=[]")]);
@@ -157,12 +172,23 @@ fn the_pythonfmu_pd_law_flies_as_the_controller_node() {
     let o = run(&dir, &name, "l", &[&args[..], &two[..]].concat());
     ok(&o, "lockstep run with the PD FMU");
     let got = std::fs::read(dir.join("l/PdController.csv")).unwrap();
-    assert!(got == want, "the lockstep run's CSV differs from simulate's");
+    assert!(
+        got == want,
+        "the lockstep run's CSV differs from simulate's"
+    );
     // amsim's observer stays: its estimates are logged (the PD FMU has no estimator).
     let text_csv = String::from_utf8(got).unwrap();
     let header: Vec<&str> = text_csv.lines().next().unwrap().split(',').collect();
     let col = header.iter().position(|h| *h == "Dhat_z_m").unwrap();
-    let last: f64 = text_csv.lines().last().unwrap().split(',').nth(col).unwrap().parse().unwrap();
+    let last: f64 = text_csv
+        .lines()
+        .last()
+        .unwrap()
+        .split(',')
+        .nth(col)
+        .unwrap()
+        .parse()
+        .unwrap();
     assert!(last.is_finite(), "Dhat_z_m = {last}");
     assert_clean(&dir, &name, "l");
     // Realtime, 5 s at 1 kHz on a loaded machine: it completes, or it is reported as a node
@@ -171,7 +197,11 @@ fn the_pythonfmu_pd_law_flies_as_the_controller_node() {
         &dir,
         &name,
         "r",
-        &[&args[..], &["--mode", "realtime", "--set", "simulation.duration=5"][..]].concat(),
+        &[
+            &args[..],
+            &["--mode", "realtime", "--set", "simulation.duration=5"][..],
+        ]
+        .concat(),
     );
     let t = text(&o);
     match o.status.code() {
@@ -195,7 +225,12 @@ fn fails_naming(dir: &Path, tag: &str, fmu_path: &Path, wants: &[&str]) {
         dir,
         &name,
         "o",
-        &["--controller-fmu", fmu_path.to_str().unwrap(), "--set", "simulation.duration=1"],
+        &[
+            "--controller-fmu",
+            fmu_path.to_str().unwrap(),
+            "--set",
+            "simulation.duration=1",
+        ],
     );
     let t = text(&o);
     assert_eq!(o.status.code(), Some(1), "{t}");
@@ -217,7 +252,10 @@ fn an_fmu_that_aborts_in_the_controller_node_is_reported_and_the_run_cleans_up()
         &dir,
         "fa",
         &f,
-        &["FMU `aborter` crashed in fmi2DoStep (SIGABRT)", "at sample 0"],
+        &[
+            "FMU `aborter` crashed in fmi2DoStep (SIGABRT)",
+            "at sample 0",
+        ],
     );
 }
 

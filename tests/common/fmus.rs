@@ -137,7 +137,11 @@ int fmi2DoStep(C c, double t, double h, int x) {{ {do_step} }}
         .arg(&src)
         .output()
         .expect("a C compiler");
-    assert!(o.status.success(), "cc: {}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        o.status.success(),
+        "cc: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     let mut xml = format!(
         r#"<?xml version="1.0" encoding="UTF-8"?>
 <fmiModelDescription fmiVersion="2.0" modelName="{name}" guid="{{0}}">

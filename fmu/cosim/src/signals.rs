@@ -67,11 +67,7 @@ pub const CONTROLLER_SOURCES: &[Source<'static>] = &[
 
 /// The values of [`CONTROLLER_SOURCES`] (the Boolean `force_mode` as 0/1), with amsim's
 /// observer's estimates `e`.
-pub fn controller_source_values(
-    m: &Measurement,
-    r: &ReferenceSample,
-    e: &Estimates,
-) -> [f64; 29] {
+pub fn controller_source_values(m: &Measurement, r: &ReferenceSample, e: &Estimates) -> [f64; 29] {
     let s = &m.state.0;
     [
         s[0],

@@ -77,7 +77,10 @@ pub fn report_blocked(why: &str) -> bool {
     if note.is_null() {
         return false;
     }
-    let (ptr, len) = (CALL_PTR.load(Ordering::SeqCst), CALL_LEN.load(Ordering::SeqCst));
+    let (ptr, len) = (
+        CALL_PTR.load(Ordering::SeqCst),
+        CALL_LEN.load(Ordering::SeqCst),
+    );
     // SAFETY: the note outlives the call that published it (an instance owns its note and
     // clears the slot when the call returns); the name is a `&'static str`.
     let (note, call) = unsafe { (&*note, std::slice::from_raw_parts(ptr, len)) };

@@ -372,7 +372,10 @@ impl PlantNode {
         let step = match fmu_state {
             Some(channel) => Err(Stop::Diverged(Divergence { t, k, channel })),
             None if k < self.intervals => self.plant.advance(k, t, self.h, &out.command),
-            None => self.plant.check_last(k, t, &out.command).map_err(Stop::from),
+            None => self
+                .plant
+                .check_last(k, t, &out.command)
+                .map_err(Stop::from),
         };
         match step {
             Ok(()) => {}
