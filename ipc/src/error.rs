@@ -45,10 +45,10 @@ pub enum IpcError {
     },
     /// The node's imported FMU does not open or wire (docs/fmu-import.md).
     #[error(transparent)]
-    FmuPrepare(#[from] amsim_fmu_cosim::PrepareError),
+    FmuPrepare(Box<amsim_fmu_cosim::PrepareError>),
     /// A call into the node's imported FMU failed (the message names the FMU and the call).
     #[error(transparent)]
-    FmuCall(#[from] amsim_fmu_import::ImportError),
+    FmuCall(Box<amsim_fmu_import::ImportError>),
     /// A run specification is invalid (what is wrong, for people).
     #[error("invalid run specification: {0}")]
     Spec(String),
@@ -183,6 +183,18 @@ impl IpcError {
 
 /// Result with [`IpcError`].
 pub type Result<T> = std::result::Result<T, IpcError>;
+
+impl From<amsim_fmu_cosim::PrepareError> for IpcError {
+    fn from(e: amsim_fmu_cosim::PrepareError) -> Self {
+        Self::FmuPrepare(Box::new(e))
+    }
+}
+
+impl From<amsim_fmu_import::ImportError> for IpcError {
+    fn from(e: amsim_fmu_import::ImportError) -> Self {
+        Self::FmuCall(Box::new(e))
+    }
+}
 
 #[cfg(test)]
 mod tests {
