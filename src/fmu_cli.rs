@@ -106,7 +106,7 @@ pub fn prepare(args: &FmuArgs, sc: &Scenario) -> Result<PreparedFmus> {
         match spec.and_then(|s| Ok(PreparedFmu::prepare(&s, role, sc)?)) {
             Ok(p) => Some(p),
             Err(e) => {
-                errors.push(format!("{e:#}"));
+                errors.push(e.to_string());
                 None
             }
         }
