@@ -319,3 +319,39 @@ fn a_plant_fmu_that_refuses_a_step_in_the_plant_node_is_reported() {
     assert_eq!(csv.lines().count(), 2, "{csv}");
     assert_clean(&dir, &name, "o");
 }
+
+#[test]
+fn our_controller_fmu_flies_realtime_through_skipped_samples() {
+    // Realtime on a loaded machine: the controller node skips stale estimates, and amsim's
+    // controller FMU refuses a step whose communication point is not its own time — the node
+    // steps it over the skipped samples (inputs held) so that it never sees a gap.
+    let dir = temp_dir("ipc-fmu", "rt");
+    let name = domain_name("ft");
+    let _tmp = TmpOf(tmp_of(&name));
+    let ctl = fmu("amsim_controller");
+    let o = run(
+        &dir,
+        &name,
+        "o",
+        &[
+            "--mode",
+            "realtime",
+            "--controller-fmu",
+            ctl.to_str().unwrap(),
+            "--set",
+            "simulation.duration=3",
+        ],
+    );
+    let t = text(&o);
+    assert!(!t.contains("currentCommunicationPoint"), "{t}");
+    match o.status.code() {
+        Some(0) => assert_eq!(
+            run_json(&dir.join("o"))["plant"]["rows_logged"],
+            3001,
+            "{t}"
+        ),
+        Some(1) => assert!(t.contains("error: node `"), "{t}"),
+        other => panic!("realtime run ended with {other:?}: {t}"),
+    }
+    assert_clean(&dir, &name, "o");
+}

@@ -303,6 +303,25 @@ impl FmuController {
     pub fn commit(&mut self, t: f64, h: f64) -> Result<(), ImportError> {
         self.inst.do_step(t, h)
     }
+
+    /// Advance the FMU over samples `from_k .. to_k` that it is not given (a realtime node
+    /// that skipped stale inputs), with its inputs held: one `fmi2DoStep(t_from, n·h)` if it
+    /// can handle a variable communication step, else `n` steps of `h`. Nothing if
+    /// `to_k <= from_k`.
+    pub fn skip(&mut self, from_k: u64, to_k: u64, h: f64) -> Result<(), ImportError> {
+        if to_k <= from_k {
+            return Ok(());
+        }
+        if self.inst.fmu().description().co_simulation.variable_step {
+            return self
+                .inst
+                .do_step(from_k as f64 * h, (to_k - from_k) as f64 * h);
+        }
+        for k in from_k..to_k {
+            self.inst.do_step(k as f64 * h, h)?;
+        }
+        Ok(())
+    }
 }
 
 /// What a plant FMU reports at a sample.

@@ -34,8 +34,17 @@ pub type Matched = (MeasurementMsg, EstimateMsg, u64);
 enum Law {
     /// amsim's law.
     Native(Box<ControllerStack>),
-    /// A controller FMU, the scenario's references, the sample count and period.
-    Fmu(Box<FmuController>, ReferenceConfig, u64, f64),
+    /// A controller FMU and how it is stepped.
+    Fmu(Box<FmuController>, FmuClock),
+}
+
+/// The scenario's references and timing of a controller FMU, and the sample it is at.
+struct FmuClock {
+    reference: ReferenceConfig,
+    intervals: u64,
+    h: f64,
+    /// The sample the FMU's time is at (it has committed every sample before).
+    next: u64,
 }
 
 /// The controller role.
@@ -65,9 +74,12 @@ impl Node for ControllerNode {
         let law = match super::fmu::open(ctx)? {
             Some(fmu) => Law::Fmu(
                 Box::new(FmuController::new(&fmu)?),
-                ctx.scenario.reference.clone(),
-                ctx.scenario.intervals(),
-                ctx.scenario.simulation.h,
+                FmuClock {
+                    reference: ctx.scenario.reference.clone(),
+                    intervals: ctx.scenario.intervals(),
+                    h: ctx.scenario.simulation.h,
+                    next: 0,
+                },
             ),
             None => Law::Native(Box::new(ControllerStack::from_scenario(
                 &ctx.scenario,
@@ -122,19 +134,23 @@ impl Node for ControllerNode {
         let meas = m.measurement();
         let out = match &mut self.law {
             Law::Native(stack) => stack.control(&meas, est.estimates()),
-            Law::Fmu(fmu, reference, _, _) => {
-                fmu.sample(&meas, reference.at(meas.t), &est.estimates())?
+            Law::Fmu(fmu, clock) => {
+                // Realtime: samples whose estimates were skipped pass with the inputs held.
+                fmu.skip(clock.next, est.k, clock.h)?;
+                clock.next = est.k;
+                fmu.sample(&meas, clock.reference.at(meas.t), &est.estimates())?
             }
         };
         let mut msg = CommandMsg::new(est.k, est.t, &out, &est);
         msg.ctl_recv_ns = recv;
         msg.sent_ns = now_ns();
         self.outlet.send(msg)?;
-        if let Law::Fmu(fmu, _, intervals, h) = &mut self.law {
+        if let Law::Fmu(fmu, clock) = &mut self.law {
             // Step 4 for the controller FMU, after the command is on its way (none after the
             // last sample), at the sample's time as the in-process master steps it.
-            if est.k < *intervals {
-                fmu.commit(est.k as f64 * *h, *h)?;
+            if est.k < clock.intervals {
+                fmu.commit(est.k as f64 * clock.h, clock.h)?;
+                clock.next = est.k + 1;
             }
         }
         Ok(Flow::next(est.k + 1))
