@@ -279,6 +279,7 @@ pub fn run(cmd: &RunCmd) -> Result<ExitCode> {
     let fmus = amsim_ipc::spec::NodeFmus {
         controller: crate::fmu_cli::spec_of(&cmd.fmu, crate::fmu_side::Role::Controller)?,
         plant: crate::fmu_cli::spec_of(&cmd.fmu, crate::fmu_side::Role::Plant)?,
+        csv_name: cmd.fmu.controller_fmu.as_ref().map(|_| name.clone()),
     };
     match (cmd.external, &fmus.controller, &fmus.plant) {
         (Some(ExternalArg::Controller), Some(_), _) => {
@@ -500,8 +501,11 @@ fn recover(dir: &std::path::Path, explicit: bool) -> Result<ExitCode> {
                 continue;
             }
         };
-        let name = rec.report.controller.name();
-        if !written.insert(name) {
+        let name = match &rec.report.fmus.csv_name {
+            Some(n) => n.clone(),
+            None => rec.report.controller.name().to_string(),
+        };
+        if !written.insert(name.clone()) {
             eprintln!(
                 "{} is another killed run of {name}; recover it after moving the first one's \
                  outputs (amsim run --recover {})",

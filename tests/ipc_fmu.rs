@@ -355,3 +355,46 @@ fn our_controller_fmu_flies_realtime_through_skipped_samples() {
     }
     assert_clean(&dir, &name, "o");
 }
+
+#[test]
+fn a_killed_fmu_run_is_recovered_under_the_fmus_name() {
+    let dir = temp_dir("ipc-fmu", "recover");
+    let name = domain_name("fk");
+    let tmp = TmpOf(tmp_of(&name));
+    std::fs::create_dir_all(&tmp.0).unwrap();
+    let ctl = fmu("amsim_controller");
+    let out = dir.join("o");
+    std::fs::create_dir_all(&out).unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_amsim"))
+        .args(["run", "-q", "--domain", &name, "-o"])
+        .arg(&out)
+        .args(["--controller-fmu", ctl.to_str().unwrap()])
+        .args(["--set", "simulation.duration=600"])
+        .env("TMPDIR", &tmp.0)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    // Killed whatever happens (a panic in the wait must not leave a 600 s run going).
+    let waited = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        common::ipc::wait_for_rows(&out, &mut child, 200)
+    }));
+    child.kill().unwrap(); // SIGKILL of the orchestrator: its nodes get SIGTERM and flush
+    if let Err(p) = waited {
+        let _ = child.wait();
+        std::panic::resume_unwind(p);
+    }
+    child.wait().unwrap();
+    let o = run(&dir, &name, "o", &["--recover", "o"]);
+    ok(&o, "--recover");
+    let report = run_json(&out);
+    assert_eq!(report["recovered"], true, "{report}");
+    assert_eq!(report["fmus"]["csv_name"], "amsim_controller", "{report}");
+    let csv = std::fs::read_to_string(out.join("amsim_controller.csv")).unwrap();
+    assert!(csv.lines().count() > 200, "{} lines", csv.lines().count());
+    // The recovery removed the scratch directory with the unpacked FMU; the dead run's shared
+    // memory goes at the next run's start (stale domains of dead runs are removed).
+    let o = run(&dir, &name, "n", &["--set", "simulation.duration=0.1"]);
+    ok(&o, "the next run");
+    assert_clean(&dir, &name, "o");
+}

@@ -164,6 +164,10 @@ pub struct NodeFmus {
     pub controller: Option<FmuSpec>,
     /// The plant node runs this FMU instead of amsim's plant.
     pub plant: Option<FmuSpec>,
+    /// The name of the run's CSV (without `.csv`) when a controller FMU is the law: its
+    /// file-safe `modelName` (`--recover` names the recovered CSV with it).
+    #[serde(default)]
+    pub csv_name: Option<String>,
 }
 
 impl NodeFmus {
@@ -293,5 +297,48 @@ mod tests {
         assert_eq!((r.max_thrust, r.max_torque), (f64::MAX, f64::MAX));
         assert_eq!(r.violation(&[1e300, 0.0, 0.0, 0.0]), None);
         assert!(r.violation(&[f64::INFINITY, 0.0, 0.0, 0.0]).is_some());
+    }
+
+    #[test]
+    fn the_fmus_survive_the_spec_file_and_older_specs_have_none() {
+        let spec = RunSpec {
+            domain: Domain::unique(),
+            mode: Mode::Lockstep,
+            controller: ControllerKind::PAPER,
+            timing: Timing::default_for(Mode::Lockstep),
+            placement: Placement::default(),
+            scenario_toml: String::new(),
+            log_path: PathBuf::from("/run/x/.amsim-run-a/plant.log"),
+            report_path: PathBuf::from("/run/x/.amsim-run-a/plant-report.json"),
+            envelope: None,
+            fmus: NodeFmus {
+                controller: Some(FmuSpec {
+                    path: PathBuf::from("/m/pd.fmu"),
+                    maps: vec![("u_thrust".into(), "U1".into())],
+                    params: vec![("kp".into(), "6".into())],
+                }),
+                plant: None,
+                csv_name: Some("pd".into()),
+            },
+        };
+        let text = serde_json::to_string(&spec).unwrap();
+        let back: RunSpec = serde_json::from_str(&text).unwrap();
+        assert_eq!(back.fmus, spec.fmus);
+        assert_eq!(
+            back.fmus.of(Role::Controller),
+            spec.fmus.controller.as_ref()
+        );
+        assert_eq!(back.fmus.of(Role::Observer), None);
+        // The node's unpack and failure-file places are the scratch directory of the log.
+        assert_eq!(spec.scratch_dir(), Path::new("/run/x/.amsim-run-a"));
+        assert_eq!(
+            spec.failure_path(Role::Plant),
+            PathBuf::from("/run/x/.amsim-run-a/plant-failure.txt")
+        );
+        // A spec written before FMU nodes existed has no `fmus`: none.
+        let mut old: serde_json::Value = serde_json::from_str(&text).unwrap();
+        old.as_object_mut().unwrap().remove("fmus");
+        let old: RunSpec = serde_json::from_value(old).unwrap();
+        assert_eq!(old.fmus, NodeFmus::default());
     }
 }

@@ -65,6 +65,8 @@ pub struct RecoveredReport {
     pub torn_row: bool,
     /// The plant's own report, if it wrote one before it stopped.
     pub plant: Option<PlantReport>,
+    /// The imported FMUs the nodes ran.
+    pub fmus: crate::spec::NodeFmus,
 }
 
 /// A recovered run: its rows and report.
@@ -126,6 +128,7 @@ pub fn recover(leftover: &Leftover) -> Result<Recovered> {
         rows: rows.len() as u64,
         torn_row,
         plant,
+        fmus: spec.fmus,
     };
     Ok(Recovered { rows, report })
 }
