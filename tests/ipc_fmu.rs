@@ -363,12 +363,14 @@ fn a_killed_fmu_run_is_recovered_under_the_fmus_name() {
     let tmp = TmpOf(tmp_of(&name));
     std::fs::create_dir_all(&tmp.0).unwrap();
     let ctl = fmu("amsim_controller");
+    let plant = fmu("amsim_plant");
     let out = dir.join("o");
     std::fs::create_dir_all(&out).unwrap();
     let mut child = Command::new(env!("CARGO_BIN_EXE_amsim"))
         .args(["run", "-q", "--domain", &name, "-o"])
         .arg(&out)
         .args(["--controller-fmu", ctl.to_str().unwrap()])
+        .args(["--plant-fmu", plant.to_str().unwrap()])
         .args(["--set", "simulation.duration=600"])
         .env("TMPDIR", &tmp.0)
         .stdout(std::process::Stdio::null())
@@ -379,7 +381,9 @@ fn a_killed_fmu_run_is_recovered_under_the_fmus_name() {
     let waited = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         common::ipc::wait_for_rows(&out, &mut child, 200)
     }));
-    child.kill().unwrap(); // SIGKILL of the orchestrator: its nodes get SIGTERM and flush
+    // SIGKILL of the orchestrator: its nodes get SIGTERM, and the plant node — most of its time
+    // inside its FMU's fmi2DoStep — stops after the call and flushes its log.
+    child.kill().unwrap();
     if let Err(p) = waited {
         let _ = child.wait();
         std::panic::resume_unwind(p);
@@ -392,6 +396,11 @@ fn a_killed_fmu_run_is_recovered_under_the_fmus_name() {
     assert_eq!(report["fmus"]["csv_name"], "amsim_controller", "{report}");
     let csv = std::fs::read_to_string(out.join("amsim_controller.csv")).unwrap();
     assert!(csv.lines().count() > 200, "{} lines", csv.lines().count());
+    let plant_report = &report["plant"];
+    assert!(
+        plant_report.is_object(),
+        "the plant node flushed and wrote its report: {report}"
+    );
     // The recovery removed the scratch directory with the unpacked FMU; the dead run's shared
     // memory goes at the next run's start (stale domains of dead runs are removed).
     let o = run(&dir, &name, "n", &["--set", "simulation.duration=0.1"]);

@@ -106,6 +106,17 @@ impl Children {
         }
     }
 
+    /// Send SIGUSR1 to every started process still running: a node blocked in an FMU call
+    /// reports the FMU and the call and exits (`crate::signals`); others ignore it.
+    pub fn ask_blocked(&mut self) {
+        for m in &mut self.members {
+            if m.exit.is_none() && matches!(m.child.try_wait(), Ok(None)) {
+                // SAFETY: as in `terminate`: our own child, not yet reaped.
+                unsafe { libc::kill(m.child.id() as libc::pid_t, libc::SIGUSR1) };
+            }
+        }
+    }
+
     /// Wait up to `grace` for every process, then SIGKILL what is left and reap it.
     pub fn reap(&mut self, grace: Duration) {
         let deadline = Instant::now() + grace;

@@ -21,7 +21,7 @@ use crate::spec::{self, RunSpec};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-/// How long a node that ignored the stop gets to report after SIGTERM before it is killed.
+/// How long a node that ignored the stop gets to report after SIGUSR1 before it is killed.
 const BLOCKED_GRACE: Duration = Duration::from_millis(500);
 
 /// While supervising, the status boards are read every this many polls.
@@ -393,9 +393,9 @@ impl Run {
             std::thread::sleep(POLL);
         }
         if self.children.any_running() {
-            // A node that did not stop may be blocked inside its FMU: SIGTERM lets it say in
+            // A node that did not stop may be blocked inside its FMU: SIGUSR1 lets it say in
             // which call (ipc/src/signals.rs) before it is killed.
-            self.children.terminate();
+            self.children.ask_blocked();
             self.children.reap(BLOCKED_GRACE);
         }
         self.children.reap(Duration::ZERO);
