@@ -151,9 +151,15 @@ struct Ports {
     bool_in: Vec<u32>,
     bool_src: Vec<usize>,
     bool_buf: Vec<bool>,
+    /// Whether `bool_buf` holds what the FMU was last set to (Boolean inputs are only set
+    /// again when one changes: an FMU keeps an input's value until it is set).
+    bool_sent: bool,
     out_vrs: Vec<u32>,
     out_idx: Vec<usize>,
     out_buf: Vec<f64>,
+    /// Whether the outputs are the wanted list's first `out_vrs.len()` entries in order (then
+    /// they are read straight into place).
+    out_in_order: bool,
 }
 
 impl Ports {
@@ -165,13 +171,17 @@ impl Ports {
             bool_in: w.boolean_inputs.iter().map(|c| c.0).collect(),
             bool_src: w.boolean_inputs.iter().map(|c| c.1).collect(),
             bool_buf: vec![false; w.boolean_inputs.len()],
+            bool_sent: false,
             out_vrs: w.outputs.iter().map(|c| c.0).collect(),
             out_idx: w.outputs.iter().map(|c| c.1).collect(),
             out_buf: vec![0.0; w.outputs.len()],
+            out_in_order: w.outputs.iter().enumerate().all(|(i, c)| c.1 == i),
         }
     }
 
-    /// Set the inputs from `values` (indexed like the role's sources).
+    /// Set the inputs from `values` (indexed like the role's sources): every Real input in one
+    /// `fmi2SetReal`, the Boolean inputs in one `fmi2SetBoolean` at the first call and
+    /// whenever one of them changes.
     fn set(&mut self, inst: &mut Instance, values: &[f64]) -> Result<(), ImportError> {
         for (b, &i) in self.real_buf.iter_mut().zip(&self.real_src) {
             *b = values[i];
@@ -180,16 +190,28 @@ impl Ports {
             inst.set_real(&self.real_in, &self.real_buf)?;
         }
         if !self.bool_in.is_empty() {
+            let mut changed = !self.bool_sent;
             for (b, &i) in self.bool_buf.iter_mut().zip(&self.bool_src) {
-                *b = values[i] != 0.0;
+                let v = values[i] != 0.0;
+                changed |= *b != v;
+                *b = v;
             }
-            inst.set_boolean(&self.bool_in, &self.bool_buf)?;
+            if changed {
+                self.bool_sent = false;
+                inst.set_boolean(&self.bool_in, &self.bool_buf)?;
+                self.bool_sent = true;
+            }
         }
         Ok(())
     }
 
     /// Read the outputs into `into` (indexed like the role's wanted list; absent ones stay).
     fn get(&mut self, inst: &mut Instance, into: &mut [f64]) -> Result<(), ImportError> {
+        let n = self.out_vrs.len();
+        if n > 0 && self.out_in_order && n <= into.len() {
+            // A failed call stops the run: what it left in `into` is never used.
+            return inst.get_real(&self.out_vrs, &mut into[..n]);
+        }
         if !self.out_vrs.is_empty() {
             inst.get_real(&self.out_vrs, &mut self.out_buf)?;
         }
@@ -206,14 +228,18 @@ pub struct FmuController {
     inst: Instance,
     ports: Ports,
     outputs: Vec<f64>,
+    /// Whether the FMU gives `F_d` (else the reference's is logged).
+    gives_f_d: bool,
 }
 
 impl FmuController {
     /// An initialised instance of `p` (a controller FMU).
     pub fn new(p: &PreparedFmu) -> Result<Self, ImportError> {
+        let ports = Ports::of(&p.wiring);
         Ok(Self {
             inst: p.instantiate()?,
-            ports: Ports::of(&p.wiring),
+            gives_f_d: ports.out_idx.contains(&ctl::F_D),
+            ports,
             // Diagnostics the FMU does not give are NaN in the log.
             outputs: vec![f64::NAN; sig::CONTROLLER_WANTED.len()],
         })
@@ -231,7 +257,7 @@ impl FmuController {
         let o = &self.outputs;
         let a3 = |i: usize| [o[i], o[i + 1], o[i + 2]];
         let mut reference = reference;
-        if self.ports.out_idx.contains(&ctl::F_D) {
+        if self.gives_f_d {
             reference.force = o[ctl::F_D];
         }
         Ok(ControllerOutput {

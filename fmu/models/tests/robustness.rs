@@ -179,52 +179,100 @@ fn nan_and_infinite_inputs_are_rejected_and_reset_recovers() {
 }
 
 /// The direct path of `fmi2SetReal`/`fmi2GetReal` (a call whose references all lie in the
-/// measured-state or command block) and the variable-table path (the same call with one
-/// reference outside the block) give the same bits, sample after sample.
+/// block of every Real input or every Real output, as the FMU master's per-sample calls) and
+/// the variable-table path (the same call with one reference outside the block: a tunable
+/// parameter set to the value it has, an input read back) give the same bits, sample after
+/// sample, for every Real output.
 #[test]
 fn the_direct_value_path_equals_the_variable_table_path() {
     let _g = lock();
     let ctl = Fmu::load("amsim_controller");
     let mut direct = ctl.import.instantiate_cs("direct", false, true).unwrap();
     let mut table = ctl.import.instantiate_cs("table", false, true).unwrap();
-    init(&mut direct);
-    init(&mut table);
-    let state_vr = ctl.vrs(&support::STATE);
-    let u_vr = ctl.vrs(&["U1", "U2", "U3", "U4"]);
-    let mut state_plus = state_vr.clone();
-    state_plus.push(ctl.vr["x_d"]);
-    let mut u_plus = u_vr.clone();
-    u_plus.push(ctl.vr["ux_cmd"]);
+    for inst in [&mut direct, &mut table] {
+        Common::set_boolean(inst, &[ctl.vr["external_references"]], &[true]).unwrap();
+        init(inst);
+    }
+    let mut in_names: Vec<&str> = support::STATE.to_vec();
+    in_names.extend([
+        "F_meas", "x_d", "y_d", "z_d", "psi_d", "F_d_ref", "dF_d_ref",
+    ]);
+    let out_names = [
+        "U1",
+        "U2",
+        "U3",
+        "U4",
+        "ux_cmd",
+        "uy_cmd",
+        "uz_cmd",
+        "phi_d",
+        "theta_d",
+        "F_d",
+        "Dhat_x_m",
+        "Dhat_y_m",
+        "Dhat_z_m",
+        "Lhat_phi",
+        "Lhat_theta",
+        "Lhat_psi",
+        "s_x",
+        "s_y",
+        "s_z",
+        "s_phi",
+        "s_theta",
+        "s_psi",
+    ];
+    let in_vr = ctl.vrs(&in_names);
+    let out_vr = ctl.vrs(&out_names);
+    // Outside the blocks: a tunable parameter (set to the value it has) and an input.
+    let mut in_plus = in_vr.clone();
+    in_plus.push(ctl.vr["options.force_ki"]);
+    let mut ki = [0.0];
+    Common::get_real(&mut table, &in_plus[in_vr.len()..], &mut ki).unwrap();
+    let mut out_plus = out_vr.clone();
+    out_plus.push(ctl.vr["x_d"]);
     let h = 0.001;
     for k in 0..300u32 {
         let t = f64::from(k) * h;
-        // A made-up but smooth measured trajectory that exercises every input.
-        let x: Vec<f64> = (0..12)
+        // A made-up but smooth measured trajectory and references that exercise every input.
+        let x: Vec<f64> = (0..in_vr.len() as u32)
             .map(|i| amsim_plant::maths::sin(0.3 * t + 0.1 * f64::from(i)) * 0.2)
             .collect();
-        Common::set_real(&mut direct, &state_vr, &x).unwrap();
+        Common::set_real(&mut direct, &in_vr, &x).unwrap();
         let mut x_plus = x.clone();
-        x_plus.push(0.0);
-        Common::set_real(&mut table, &state_plus, &x_plus).unwrap();
-        let mut a = [0.0; 4];
-        let mut b = [0.0; 5];
-        Common::get_real(&mut direct, &u_vr, &mut a).unwrap();
-        Common::get_real(&mut table, &u_plus, &mut b).unwrap();
-        for i in 0..4 {
-            assert_eq!(a[i].to_bits(), b[i].to_bits(), "sample {k}: U{}", i + 1);
+        x_plus.push(ki[0]);
+        Common::set_real(&mut table, &in_plus, &x_plus).unwrap();
+        let mut a = vec![0.0; out_vr.len()];
+        let mut b = vec![0.0; out_plus.len()];
+        Common::get_real(&mut direct, &out_vr, &mut a).unwrap();
+        Common::get_real(&mut table, &out_plus, &mut b).unwrap();
+        for (i, name) in out_names.iter().enumerate() {
+            assert_eq!(a[i].to_bits(), b[i].to_bits(), "sample {k}: {name}");
         }
-        // Reading a block value alone also takes the direct path.
+        assert_eq!(b[out_vr.len()].to_bits(), x[14].to_bits(), "x_d read back");
+        // Reading block values alone, or out of order, also takes the direct path.
         let mut u3 = [0.0];
-        Common::get_real(&mut direct, &u_vr[2..3], &mut u3).unwrap();
+        Common::get_real(&mut direct, &out_vr[2..3], &mut u3).unwrap();
         assert_eq!(u3[0].to_bits(), a[2].to_bits());
+        let mut rev = [0.0; 2];
+        Common::get_real(&mut direct, &[out_vr[21], out_vr[0]], &mut rev).unwrap();
+        assert_eq!(
+            (rev[0].to_bits(), rev[1].to_bits()),
+            (a[21].to_bits(), a[0].to_bits())
+        );
         CoSimulation::do_step(&direct, t, h, true).unwrap();
         CoSimulation::do_step(&table, t, h, true).unwrap();
     }
-    // A non-finite value in a direct call names its variable.
-    let mut bad = vec![0.0; 12];
+    // A non-finite value in a direct call names its variable and stores nothing.
+    let mut bad = vec![0.0; in_vr.len()];
     bad[4] = f64::NAN;
-    let msgs = logged(|| assert!(Common::set_real(&mut direct, &state_vr, &bad).is_err()));
+    let msgs = logged(|| assert!(Common::set_real(&mut direct, &in_vr, &bad).is_err()));
     let want = format!("`theta` (value reference {})", ctl.vr["theta"]);
+    assert!(has(&msgs, &[&want, "non-finite"]), "{msgs:?}");
+    bad[4] = 0.0;
+    bad[17] = f64::INFINITY;
+    usable_after_reset(&ctl, &mut direct);
+    let msgs = logged(|| assert!(Common::set_real(&mut direct, &in_vr, &bad).is_err()));
+    let want = format!("`F_d_ref` (value reference {})", ctl.vr["F_d_ref"]);
     assert!(has(&msgs, &[&want, "non-finite"]), "{msgs:?}");
 }
 

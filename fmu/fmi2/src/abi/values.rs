@@ -109,11 +109,52 @@ fn non_finite_output(name: &str, r: u32, v: f64) -> Failure {
     ))
 }
 
-/// Whether `vrs` is not empty and every reference of it lies in the block `(first, count)`
-/// (a call with no references takes the table path, which has nothing to do).
+/// Where the references of a call lie relative to a direct block `(first, count)`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Placement {
+    /// Consecutive references `first + start, first + start + 1, …`, all in the block (the
+    /// master's batched call): one slice copy.
+    Run(usize),
+    /// Every reference in the block, in any order or repeated.
+    Scattered,
+    /// Not served by the block (a reference outside it, an empty call, or no block).
+    Outside,
+}
+
+/// Where `vrs` lies in the block `(first, count)` (a call with no references takes the table
+/// path, which has nothing to do).
 #[inline]
-fn in_block(vrs: &[Fmi2ValueReference], (first, count): (u32, u32)) -> bool {
-    count > 0 && !vrs.is_empty() && vrs.iter().all(|&r| r.wrapping_sub(first) < count)
+fn placement(vrs: &[Fmi2ValueReference], (first, count): (u32, u32)) -> Placement {
+    let Some(&r0) = vrs.first() else {
+        return Placement::Outside;
+    };
+    if count == 0 {
+        return Placement::Outside;
+    }
+    let start = r0.wrapping_sub(first);
+    // Branch-free (it vectorises): reference i is r0 + i.
+    let mut consecutive = true;
+    for (i, &r) in vrs.iter().enumerate() {
+        consecutive &= r.wrapping_sub(i as u32) == r0;
+    }
+    if consecutive && u64::from(start) + vrs.len() as u64 <= u64::from(count) {
+        Placement::Run(start as usize)
+    } else if vrs.iter().all(|&r| r.wrapping_sub(first) < count) {
+        Placement::Scattered
+    } else {
+        Placement::Outside
+    }
+}
+
+/// Whether every value is finite, in one branch-free pass (`v − v` is 0 exactly for finite
+/// `v`, NaN for infinities and NaN).
+#[inline]
+fn all_finite(values: &[f64]) -> bool {
+    let mut ok = true;
+    for &v in values {
+        ok &= v - v == 0.0;
+    }
+    ok
 }
 
 /// The types without a direct path.
@@ -128,7 +169,8 @@ fn no_fast_path<M: Model, T>(
 
 /// `fmi2GetReal` of references that all lie in [`Model::REAL_OUTPUT_BLOCK`]: read them from
 /// [`Model::real_output_values`] into `out` (one slot per reference; `Ok(false)`: not served
-/// here, use the variable table).
+/// here, use the variable table). A requested value that is not finite fails the call naming
+/// it, as the table path does.
 #[inline]
 fn fast_get_real<M: Model>(
     inst: &mut Instance<M>,
@@ -136,7 +178,8 @@ fn fast_get_real<M: Model>(
     out: &mut [MaybeUninit<f64>],
 ) -> Result<bool, Failure> {
     let block = M::REAL_OUTPUT_BLOCK;
-    if !in_block(vrs, block) {
+    let place = placement(vrs, block);
+    if place == Placement::Outside {
         return Ok(false);
     }
     let values = match inst.model.real_output_values() {
@@ -148,8 +191,18 @@ fn fast_get_real<M: Model>(
             return Err(value_error(name, r, &e));
         }
     };
+    if let Placement::Run(start) = place {
+        // In the block (checked by `placement`): `start + vrs.len() <= count`.
+        let src = &values[start..start + vrs.len()];
+        if all_finite(src) {
+            for (slot, &v) in out.iter_mut().zip(src) {
+                slot.write(v);
+            }
+            return Ok(true);
+        }
+    }
     for (slot, &r) in out.iter_mut().zip(vrs) {
-        // `r − first < count` was checked by `in_block`.
+        // `r − first < count` was checked by `placement`.
         let v = values[(r - block.0) as usize];
         if !v.is_finite() {
             let name = M::variables().get(r as usize).map_or("?", |v| v.name);
@@ -171,20 +224,11 @@ fn fast_set_real<M: Model>(
     values: &[f64],
 ) -> Result<bool, Failure> {
     let (first, count) = M::REAL_INPUT_BLOCK;
-    if count == 0 || vrs.is_empty() {
+    let place = placement(vrs, (first, count));
+    if place == Placement::Outside {
         return Ok(false);
     }
-    // One branch-free pass over the call (it vectorises): all in the block, all finite.
-    let mut in_block = true;
-    let mut finite = true;
-    for (&r, v) in vrs.iter().zip(values) {
-        in_block &= r.wrapping_sub(first) < count;
-        finite &= v.is_finite();
-    }
-    if !in_block {
-        return Ok(false);
-    }
-    if !finite {
+    if !all_finite(values) {
         let i = values.iter().position(|v| !v.is_finite()).unwrap_or(0);
         let r = vrs[i];
         let name = M::variables().get(r as usize).map_or("?", |v| v.name);
@@ -198,8 +242,14 @@ fn fast_set_real<M: Model>(
     if slots.len() != count as usize {
         return Ok(false);
     }
-    for (&r, &v) in vrs.iter().zip(values) {
-        slots[(r - first) as usize] = v;
+    match place {
+        // In the block (checked by `placement`): `start + vrs.len() <= count`.
+        Placement::Run(start) => slots[start..start + values.len()].copy_from_slice(values),
+        _ => {
+            for (&r, &v) in vrs.iter().zip(values) {
+                slots[(r - first) as usize] = v;
+            }
+        }
     }
     inst.model.real_inputs_stored();
     Ok(true)
@@ -404,4 +454,51 @@ pub unsafe fn set_string<M: Model>(
     };
     // SAFETY: `c` is passed on under this function's own contract, which is `guard`'s.
     unsafe { guard::<M>(c, "fmi2SetString", lc::SET_VALUES, body) }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn placement_finds_runs_scattered_calls_and_calls_outside_the_block() {
+        let block = (10, 5); // value references 10 ..= 14
+        assert_eq!(placement(&[10, 11, 12, 13, 14], block), Placement::Run(0));
+        assert_eq!(placement(&[12, 13], block), Placement::Run(2));
+        assert_eq!(placement(&[14], block), Placement::Run(4));
+        assert_eq!(placement(&[14, 10], block), Placement::Scattered);
+        assert_eq!(placement(&[11, 11], block), Placement::Scattered);
+        // A run that leaves the block, a reference before it, after it, none, no block.
+        assert_eq!(placement(&[13, 14, 15], block), Placement::Outside);
+        assert_eq!(placement(&[9, 10], block), Placement::Outside);
+        assert_eq!(placement(&[10, 15], block), Placement::Outside);
+        assert_eq!(placement(&[], block), Placement::Outside);
+        assert_eq!(placement(&[0], (0, 0)), Placement::Outside);
+        // Wrapping references near u32::MAX are not a run into the block.
+        assert_eq!(placement(&[u32::MAX, 0], (0, 5)), Placement::Outside);
+        assert_eq!(
+            placement(&[u32::MAX - 1, u32::MAX], (u32::MAX - 1, 2)),
+            Placement::Run(0)
+        );
+    }
+
+    #[test]
+    fn all_finite_refuses_nan_and_both_infinities_anywhere() {
+        assert!(all_finite(&[]));
+        assert!(all_finite(&[
+            0.0,
+            -0.0,
+            1e308,
+            -1e308,
+            f64::MIN_POSITIVE,
+            5e-324
+        ]));
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            for at in 0..7 {
+                let mut v = [1.0; 7];
+                v[at] = bad;
+                assert!(!all_finite(&v), "{bad} at {at}");
+            }
+        }
+    }
 }

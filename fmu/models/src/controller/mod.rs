@@ -65,16 +65,18 @@ struct Run {
 #[derive(Debug, Clone)]
 pub struct ControllerFmu {
     params: ParamStore,
-    /// Measured state inputs, in [`amsim_plant::STATE_NAMES`] order.
-    pub(crate) meas: [f64; 12],
-    /// The board sensor's force reading F_meas (for `options.force_feedback = measured`).
-    pub(crate) force_meas: f64,
-    /// External references `[x_d, y_d, z_d, psi_d, F_d, dF_d/dt]`.
-    pub(crate) refs: [f64; 6],
+    /// The Real inputs in value-reference order ([`variables::REAL_INPUT_BLOCK`]): the
+    /// measured state in [`amsim_plant::STATE_NAMES`] order (from [`variables::MEAS`]), the
+    /// board sensor's force reading F_meas (at [`variables::F_MEAS`], for
+    /// `options.force_feedback = measured`) and the external references `[x_d, y_d, z_d,
+    /// psi_d, F_d, dF_d/dt]` (from [`variables::REFS`]).
+    pub(crate) inputs: [f64; variables::REAL_INPUTS],
     /// External force-mode flag.
     pub(crate) force_mode: bool,
     /// Inputs set since the last published output.
     pub(crate) inputs_changed: bool,
+    /// The values [`Model::real_output_values`] last handed out (scratch, not state).
+    output_values: [f64; variables::REAL_OUTPUTS],
     run: Option<Run>,
     start_time: f64,
 }
@@ -115,6 +117,13 @@ pub const GUID_V2: &str = "amsim-controller-fmi2-v2-icbe79ed09c32c7b0";
 const NOT_INITIALIZED: ModelError = ModelError::NotInitialized {
     model: "controller",
 };
+
+/// [`NOT_INITIALIZED`], built only on the error path (`ok_or` would build and drop one on
+/// every call of the hot paths).
+#[cold]
+fn not_initialized() -> ModelError {
+    NOT_INITIALIZED
+}
 
 impl ControllerFmu {
     /// The scenario and law the parameters describe.
@@ -179,7 +188,7 @@ impl ControllerFmu {
             }
             Some(_) => {}
         }
-        self.run.as_mut().ok_or(NOT_INITIALIZED)
+        self.run.as_mut().ok_or_else(not_initialized)
     }
 
     /// Apply changed tunable parameters: the stack of the new configuration continues from the
@@ -190,7 +199,7 @@ impl ControllerFmu {
     /// only the observer gains, `simulation.h` and the controller model, which are fixed.
     fn retune(&mut self) -> Result<(), ModelError> {
         let (sc, kind) = self.configuration()?;
-        let run = self.run.as_mut().ok_or(NOT_INITIALIZED)?;
+        let run = self.run.as_mut().ok_or_else(not_initialized)?;
         let mut stack = ControllerStack::from_scenario(&sc, kind);
         stack.restore(&run.stack.snapshot());
         run.stack = stack;
@@ -234,10 +243,11 @@ impl ControllerFmu {
     }
 
     fn compute(&mut self) -> Result<(), ModelError> {
-        let state = State(self.meas);
-        let refs = self.refs;
+        use variables::{F_MEAS, MEAS, REFS};
+        let state = State(std::array::from_fn(|i| self.inputs[MEAS + i]));
+        let refs: [f64; 6] = std::array::from_fn(|i| self.inputs[REFS + i]);
         let force_mode = self.force_mode;
-        let force_meas = self.force_meas;
+        let force_meas = self.inputs[F_MEAS];
         let run = self.running()?;
         if run.published.is_some() {
             run.stack.restore(&run.base);
@@ -276,7 +286,7 @@ impl ControllerFmu {
             self.compute()?;
         }
         // `compute` leaves `run` built (it fails otherwise), so this does not rebuild.
-        let run = self.run.as_mut().ok_or(NOT_INITIALIZED)?;
+        let run = self.run.as_mut().ok_or_else(not_initialized)?;
         let out = match (&run.published, run.published_finite) {
             (Some(o), true) => *o,
             // The sample is not committed: the controller stays at t_k.
@@ -386,11 +396,10 @@ impl Model for ControllerFmu {
     fn new() -> Self {
         Self {
             params: ParamStore::new::<Self>(),
-            meas: [0.0; 12],
-            force_meas: 0.0,
-            refs: [0.0; 6],
+            inputs: [0.0; variables::REAL_INPUTS],
             force_mode: false,
             inputs_changed: false,
+            output_values: [0.0; variables::REAL_OUTPUTS],
             run: None,
             start_time: 0.0,
         }
@@ -436,7 +445,7 @@ impl Model for ControllerFmu {
         for _ in 0..count {
             last = Some(self.commit()?);
         }
-        let run = self.run.as_mut().ok_or(NOT_INITIALIZED)?;
+        let run = self.run.as_mut().ok_or_else(not_initialized)?;
         let on_grid = position_of(end, h).is_some_and(|(j, off)| off == 0.0 && j == run.k);
         run.off_grid = if on_grid {
             None
@@ -476,11 +485,11 @@ impl Model for ControllerFmu {
         }
     }
 
-    const REAL_INPUT_BLOCK: (u32, u32) = variables::MEAS_BLOCK;
+    const REAL_INPUT_BLOCK: (u32, u32) = variables::REAL_INPUT_BLOCK;
 
     #[inline]
     fn real_input_slots(&mut self) -> &mut [f64] {
-        &mut self.meas
+        &mut self.inputs
     }
 
     #[inline]
@@ -488,11 +497,13 @@ impl Model for ControllerFmu {
         self.inputs_changed = true;
     }
 
-    const REAL_OUTPUT_BLOCK: (u32, u32) = variables::COMMAND_BLOCK;
+    const REAL_OUTPUT_BLOCK: (u32, u32) = variables::REAL_OUTPUT_BLOCK;
 
     #[inline]
     fn real_output_values(&mut self) -> Result<&[f64], ModelError> {
-        self.output().map(|o| &o.command.u[..])
+        let values = variables::real_output_values(self.output()?);
+        self.output_values = values;
+        Ok(&self.output_values)
     }
 
     const LEGACY_GUIDS: &'static [&'static str] = &[legacy::GUID_V1, GUID_V2, GUID_V3];
@@ -521,7 +532,7 @@ impl Model for ControllerFmu {
             }
             Some(rs) => {
                 self.build()?;
-                let run = self.run.as_mut().ok_or(NOT_INITIALIZED)?;
+                let run = self.run.as_mut().ok_or_else(not_initialized)?;
                 run.k = rs.k;
                 run.applied = rs.applied;
                 run.stack.restore(&rs.stack);

@@ -5,6 +5,7 @@
 //! they, the `reference.*` set-points and `options.force_kp/ki` are tunable, the rest fixed.
 
 use super::ControllerFmu;
+use amsim_controller::closed_loop::ControllerOutput;
 use amsim_controller::law::param::{ParamValue, ScenarioParam};
 use amsim_controller::law::GAIN_PARAM_COUNT;
 use amsim_controller::{ControllerKind, Scenario};
@@ -23,9 +24,9 @@ macro_rules! meas {
             access: Access::Real {
                 unit: Some($unit),
                 start: 0.0,
-                get: |m, _| Ok(m.meas[$i]),
+                get: |m, _| Ok(m.inputs[MEAS + $i]),
                 set: Some(|m, _, v| {
-                    m.meas[$i] = v;
+                    m.inputs[MEAS + $i] = v;
                     m.inputs_changed = true;
                 }),
             },
@@ -44,9 +45,9 @@ macro_rules! reference {
             access: Access::Real {
                 unit: Some($unit),
                 start: 0.0,
-                get: |m, _| Ok(m.refs[$i]),
+                get: |m, _| Ok(m.inputs[REFS + $i]),
                 set: Some(|m, _, v| {
-                    m.refs[$i] = v;
+                    m.inputs[REFS + $i] = v;
                     m.inputs_changed = true;
                 }),
             },
@@ -148,9 +149,9 @@ macro_rules! tail {
         access: Access::Real {
             unit: Some("N"),
             start: 0.0,
-            get: |m, _| Ok(m.force_meas),
+            get: |m, _| Ok(m.inputs[F_MEAS]),
             set: Some(|m, _, v| {
-                m.force_meas = v;
+                m.inputs[F_MEAS] = v;
                 m.inputs_changed = true;
             }),
         },
@@ -380,10 +381,53 @@ const fn eq(a: &[u8], b: &[u8]) -> bool {
     true
 }
 
-/// The measured-state inputs `x … r` as one block of direct slots (`Model::REAL_INPUT_BLOCK`).
-pub const MEAS_BLOCK: (u32, u32) = (vr_of("x"), 12);
-/// The command outputs `U1 … U4` as one block (`Model::REAL_OUTPUT_BLOCK`).
-pub const COMMAND_BLOCK: (u32, u32) = (vr_of("U1"), 4);
+/// How many Real inputs there are: `x … r`, `F_meas`, `x_d … dF_d_ref`.
+pub const REAL_INPUTS: usize = 19;
+/// Index of `x` (the measured state, 12 values) in the Real inputs.
+pub const MEAS: usize = 0;
+/// Index of `F_meas` in the Real inputs.
+pub const F_MEAS: usize = 12;
+/// Index of `x_d` (the six external references) in the Real inputs.
+pub const REFS: usize = 13;
+/// Every Real input (`x … r`, `F_meas`, `x_d … dF_d_ref`, contiguous value references) as one
+/// block of direct slots (`Model::REAL_INPUT_BLOCK`): the master's per-sample `fmi2SetReal`.
+pub const REAL_INPUT_BLOCK: (u32, u32) = (vr_of("x"), REAL_INPUTS as u32);
+
+/// How many Real outputs there are: `U1 … U4` and the 18 diagnostics up to `s_psi`.
+pub const REAL_OUTPUTS: usize = 22;
+/// Every Real output (`U1 … s_psi`, contiguous value references) as one block
+/// (`Model::REAL_OUTPUT_BLOCK`): the master's per-sample `fmi2GetReal`.
+pub const REAL_OUTPUT_BLOCK: (u32, u32) = (vr_of("U1"), REAL_OUTPUTS as u32);
+
+/// The Real outputs of `o` in value-reference order (what the getters of `U1 … s_psi` give).
+#[inline]
+pub fn real_output_values(o: &ControllerOutput) -> [f64; REAL_OUTPUTS] {
+    let (c, e, d) = (&o.command, &o.estimates, &o.diagnostics);
+    [
+        c.u[0],
+        c.u[1],
+        c.u[2],
+        c.u[3],
+        c.virt[0],
+        c.virt[1],
+        c.virt[2],
+        d.phi_d,
+        d.theta_d,
+        o.reference.force,
+        e.d_m[0],
+        e.d_m[1],
+        e.d_m[2],
+        e.l[0],
+        e.l[1],
+        e.l[2],
+        d.s[0],
+        d.s[1],
+        d.s[2],
+        d.s[3],
+        d.s[4],
+        d.s[5],
+    ]
+}
 
 #[cfg(test)]
 mod tests {
@@ -391,21 +435,60 @@ mod tests {
     use amsim_fmi2::Access;
 
     #[test]
-    fn the_direct_blocks_are_the_state_inputs_and_the_commands() {
-        let (first, n) = MEAS_BLOCK;
-        for (i, name) in amsim_plant::STATE_NAMES.iter().enumerate() {
+    fn the_direct_blocks_are_every_real_input_and_output() {
+        let (first, n) = REAL_INPUT_BLOCK;
+        let mut names: Vec<&str> = amsim_plant::STATE_NAMES.to_vec();
+        names.extend([
+            "F_meas", "x_d", "y_d", "z_d", "psi_d", "F_d_ref", "dF_d_ref",
+        ]);
+        assert_eq!(n as usize, names.len());
+        for (i, name) in names.iter().enumerate() {
             let v = &VARIABLES[first as usize + i];
             assert_eq!(v.name, *name);
             assert_eq!(v.causality, Causality::Input);
             assert!(matches!(v.access, Access::Real { set: Some(_), .. }));
         }
-        assert_eq!(n as usize, amsim_plant::STATE_NAMES.len());
-        let (first, n) = COMMAND_BLOCK;
-        for (i, name) in ["U1", "U2", "U3", "U4"].iter().enumerate() {
+        assert_eq!(&names[MEAS..MEAS + 12], &amsim_plant::STATE_NAMES[..]);
+        assert_eq!(names[F_MEAS], "F_meas");
+        assert_eq!(names[REFS], "x_d");
+        let (first, n) = REAL_OUTPUT_BLOCK;
+        let outputs = [
+            "U1",
+            "U2",
+            "U3",
+            "U4",
+            "ux_cmd",
+            "uy_cmd",
+            "uz_cmd",
+            "phi_d",
+            "theta_d",
+            "F_d",
+            "Dhat_x_m",
+            "Dhat_y_m",
+            "Dhat_z_m",
+            "Lhat_phi",
+            "Lhat_theta",
+            "Lhat_psi",
+            "s_x",
+            "s_y",
+            "s_z",
+            "s_phi",
+            "s_theta",
+            "s_psi",
+        ];
+        assert_eq!(n as usize, outputs.len());
+        for (i, name) in outputs.iter().enumerate() {
             let v = &VARIABLES[first as usize + i];
             assert_eq!(v.name, *name);
             assert_eq!(v.causality, Causality::Output);
+            assert!(matches!(v.access, Access::Real { set: None, .. }));
         }
-        assert_eq!(n, 4);
+        // The Real outputs after the block are not Reals (the block is all of them).
+        let after = &VARIABLES[first as usize + outputs.len()];
+        assert!(
+            !matches!(after.access, Access::Real { .. }),
+            "{}",
+            after.name
+        );
     }
 }
