@@ -190,7 +190,7 @@ fn the_direct_value_path_equals_the_variable_table_path() {
     let mut direct = ctl.import.instantiate_cs("direct", false, true).unwrap();
     let mut table = ctl.import.instantiate_cs("table", false, true).unwrap();
     for inst in [&mut direct, &mut table] {
-        Common::set_boolean(inst, &[ctl.vr["external_references"]], &[true]).unwrap();
+        Common::set_boolean(inst, &[ctl.vr["external_references"]], &[1]).unwrap();
         init(inst);
     }
     let mut in_names: Vec<&str> = support::STATE.to_vec();
@@ -248,7 +248,7 @@ fn the_direct_value_path_equals_the_variable_table_path() {
         for (i, name) in out_names.iter().enumerate() {
             assert_eq!(a[i].to_bits(), b[i].to_bits(), "sample {k}: {name}");
         }
-        assert_eq!(b[out_vr.len()].to_bits(), x[14].to_bits(), "x_d read back");
+        assert_eq!(b[out_vr.len()].to_bits(), x[13].to_bits(), "x_d read back");
         // Reading block values alone, or out of order, also takes the direct path.
         let mut u3 = [0.0];
         Common::get_real(&mut direct, &out_vr[2..3], &mut u3).unwrap();
