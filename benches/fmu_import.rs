@@ -1,6 +1,8 @@
 //! Cost of the FMU importer: the whole master step of the paper scenario with amsim's
-//! controller FMU driven through `amsim-fmu-import` (set 23 inputs, get 22 outputs, `fmi2DoStep`,
-//! besides amsim's plant) next to the native step ([`ClosedLoop::step_logged`]), side by side.
+//! controller FMU driven through `amsim-fmu-import` (one `fmi2SetReal` of its 19 Real inputs,
+//! `fmi2SetBoolean` of `force_mode` when it changes, one `fmi2GetReal` of its 22 Real outputs,
+//! `fmi2DoStep`, besides amsim's plant) next to the native step ([`ClosedLoop::step_logged`]),
+//! side by side. `scripts/fmu-import-instructions.sh` counts both with callgrind.
 //!
 //! Run with `cargo bench --bench fmu_import` (the FMU from `$AMSIM_FMU_DIR` or
 //! `target/fmu-test/fmus`, where `cargo test --test fmu_import` or `cargo xtask fmu --out

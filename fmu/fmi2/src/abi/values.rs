@@ -146,13 +146,13 @@ fn placement(vrs: &[Fmi2ValueReference], (first, count): (u32, u32)) -> Placemen
     }
 }
 
-/// Whether every value is finite, in one branch-free pass (`v − v` is 0 exactly for finite
+/// Whether every value is finite, in one branch-free pass (`v · 0` is ±0 exactly for finite
 /// `v`, NaN for infinities and NaN).
 #[inline]
 fn all_finite(values: &[f64]) -> bool {
     let mut ok = true;
     for &v in values {
-        ok &= v - v == 0.0;
+        ok &= v * 0.0 == 0.0;
     }
     ok
 }
