@@ -11,15 +11,14 @@
 use std::collections::{BTreeMap, BTreeSet, VecDeque};
 use std::path::{Path, PathBuf};
 
-/// The crates checked (source directories relative to the workspace root). Not yet listed
-/// (docs/architecture.md, "Module dependencies"): `fmu/models/src` (each adapter and its
-/// variable table call each other).
+/// The crates checked (source directories relative to the workspace root).
 const CRATES: &[&str] = &[
     "ipc/src",
     "ipcbench/src",
     "src",
     "plant/src",
     "fmu/fmi2/src",
+    "fmu/models/src",
     "controller/src",
 ];
 

@@ -163,6 +163,14 @@ pub enum ScenarioError {
         /// What is wrong with it.
         message: String,
     },
+    /// A value set by key ([`Scenario::with_values`]) could not be applied.
+    #[error("{key}: {message}")]
+    Value {
+        /// The dotted key.
+        key: String,
+        /// What is wrong with the value.
+        message: String,
+    },
     /// Values that are individually valid but inconsistent together.
     #[error("{source_name}: {key}: {message}")]
     Inconsistent {
@@ -208,25 +216,86 @@ impl Scenario {
         source_name: &str,
         overrides: &[String],
     ) -> Result<Self, ScenarioError> {
+        let override_err = |arg: &str, message: &str| ScenarioError::Override {
+            arg: crate::echo::cut(arg).into_owned(),
+            message: crate::echo::cut_lines(message.trim_end()),
+        };
+        // The overrides up to the first that is not `key=value`, which fails after them.
+        let mut values = Vec::new();
+        let mut malformed = None;
+        for arg in overrides {
+            match parse_override(arg) {
+                Ok((key, value)) => values.push((arg.as_str(), key, value)),
+                Err(m) => {
+                    malformed = Some(override_err(arg, &m));
+                    break;
+                }
+            }
+        }
+        let scenario =
+            Self::with_labelled(text, source_name, values, &|arg, _, m| override_err(arg, m))?;
+        if let Some(e) = malformed {
+            return Err(e);
+        }
+        scenario.check(source_name)?;
+        Ok(scenario)
+    }
+
+    /// Parse scenario text, then set each `(dotted key, value)` in order: typed values, no
+    /// text in between, checked as the file's own values and `--set` overrides are (a key that
+    /// does not exist, a value of the wrong type or out of range is refused with
+    /// [`ScenarioError::Value`] naming the first key that fails), then the cross-field checks.
+    pub fn with_values<'a>(
+        text: &str,
+        source_name: &str,
+        values: impl IntoIterator<Item = (&'a str, toml::Value)>,
+    ) -> Result<Self, ScenarioError> {
+        let values: Vec<_> = values.into_iter().map(|(k, v)| (k, k, v)).collect();
+        let scenario = Self::with_labelled(text, source_name, values, &|_, key, m| {
+            ScenarioError::Value {
+                key: crate::echo::cut(key).into_owned(),
+                message: crate::echo::cut_lines(m.trim_end()),
+            }
+        })?;
+        scenario.check(source_name)?;
+        Ok(scenario)
+    }
+
+    /// The scenario of `text` with each `(label, key, value)` set in order, before the
+    /// cross-field checks. A value that cannot be applied fails as `err(label, key, message)`
+    /// for the first one that fails, as if each were applied and deserialized in turn (it is
+    /// deserialized once when all apply).
+    fn with_labelled(
+        text: &str,
+        source_name: &str,
+        values: Vec<(&str, &str, toml::Value)>,
+        err: &dyn Fn(&str, &str, &str) -> ScenarioError,
+    ) -> Result<Self, ScenarioError> {
         let file_err = |e: toml::de::Error| ScenarioError::File {
             source_name: source_name.to_string(),
             message: crate::echo::cut_lines(e.to_string().trim_end()),
         };
-        let mut scenario: Scenario = toml::from_str(text).map_err(file_err)?;
-        if !overrides.is_empty() {
-            let mut table: toml::Table = toml::from_str(text).map_err(file_err)?;
-            for arg in overrides {
-                apply_override(&mut table, arg)?;
-                scenario =
-                    Scenario::deserialize(toml::Value::Table(table.clone())).map_err(|e| {
-                        ScenarioError::Override {
-                            arg: crate::echo::cut(arg).into_owned(),
-                            message: crate::echo::cut_lines(e.message().trim_end()),
-                        }
-                    })?;
+        let scenario: Scenario = toml::from_str(text).map_err(file_err)?;
+        if values.is_empty() {
+            return Ok(scenario);
+        }
+        let base: toml::Table = toml::from_str(text).map_err(file_err)?;
+        let mut all = base.clone();
+        let inserted = values
+            .iter()
+            .all(|(_, key, value)| insert_value(&mut all, key, value.clone()).is_ok());
+        if inserted {
+            if let Ok(s) = from_table(all) {
+                return Ok(s);
             }
         }
-        scenario.check(source_name)?;
+        // One fails: find the first, applying them one by one.
+        let mut table = base;
+        let mut scenario = scenario;
+        for (label, key, value) in &values {
+            insert_value(&mut table, key, value.clone()).map_err(|m| err(label, key, &m))?;
+            scenario = from_table(table.clone()).map_err(|e| err(label, key, e.message()))?;
+        }
         Ok(scenario)
     }
 
@@ -350,15 +419,12 @@ impl Scenario {
     }
 }
 
-fn apply_override(table: &mut toml::Table, arg: &str) -> Result<(), ScenarioError> {
-    let err = |message: String| ScenarioError::Override {
-        arg: crate::echo::cut(arg).into_owned(),
-        message: crate::echo::cut_lines(&message),
-    };
+/// `key=value` as a dotted key and its TOML value (a value that is not valid TOML is taken
+/// as a string).
+fn parse_override(arg: &str) -> Result<(&str, toml::Value), String> {
     let (key, raw) = arg
         .split_once('=')
-        .ok_or_else(|| err("expected key=value, e.g. plant.m=2.0".into()))?;
-    let key = key.trim();
+        .ok_or_else(|| "expected key=value, e.g. plant.m=2.0".to_string())?;
     let raw = raw.trim();
     let value = match toml::from_str::<toml::Table>(&format!("v = {raw}")) {
         Ok(mut t) => t
@@ -366,11 +432,23 @@ fn apply_override(table: &mut toml::Table, arg: &str) -> Result<(), ScenarioErro
             .unwrap_or_else(|| toml::Value::String(raw.into())),
         Err(_) => toml::Value::String(raw.to_string()),
     };
+    Ok((key.trim(), value))
+}
+
+/// The scenario of a TOML table (one instance of the large deserializer, however many
+/// callers).
+#[inline(never)]
+fn from_table(table: toml::Table) -> Result<Scenario, toml::de::Error> {
+    Scenario::deserialize(toml::Value::Table(table))
+}
+
+/// Set the dotted `key` of `table` to `value`, creating the tables on its way.
+fn insert_value(table: &mut toml::Table, key: &str, value: toml::Value) -> Result<(), String> {
     let parts: Vec<&str> = key.split('.').map(str::trim).collect();
     if parts.iter().any(|p| p.is_empty()) {
-        return Err(err(format!("`{key}` is not a dotted key")));
+        return Err(format!("`{key}` is not a dotted key"));
     }
-    let (last, path) = parts.split_last().ok_or_else(|| err("empty key".into()))?;
+    let (last, path) = parts.split_last().ok_or_else(|| "empty key".to_string())?;
     let mut cur = table;
     for (i, part) in path.iter().enumerate() {
         let entry = cur
@@ -378,7 +456,7 @@ fn apply_override(table: &mut toml::Table, arg: &str) -> Result<(), ScenarioErro
             .or_insert_with(|| toml::Value::Table(toml::Table::new()));
         cur = entry
             .as_table_mut()
-            .ok_or_else(|| err(format!("`{}` is not a table", parts[..=i].join("."))))?;
+            .ok_or_else(|| format!("`{}` is not a table", parts[..=i].join(".")))?;
     }
     cur.insert(last.to_string(), value);
     Ok(())

@@ -8,7 +8,8 @@
 //! states are serialized. `expected-t1s.csv` is the in-process row of that sample, which the
 //! loop reproduces bit for bit.
 
-use crate::{ControllerFmu, PlantFmu};
+use crate::controller::ControllerFmu;
+use crate::plant::PlantFmu;
 use amsim_controller::{simulate, ControllerKind, Scenario, COLUMNS};
 use amsim_fmi2::host::Slave;
 use amsim_fmi2::{Model, VariableTable};

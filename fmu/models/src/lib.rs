@@ -12,9 +12,11 @@
 #![warn(missing_docs)]
 #![forbid(unsafe_code)]
 
+pub mod adapter;
 pub mod controller;
 pub mod docs;
 pub mod golden;
+pub mod metadata;
 pub mod params;
 pub mod plant;
 pub mod registry;
@@ -22,15 +24,7 @@ pub mod timing;
 pub mod units;
 pub mod upgrade;
 
-/// `copyright` of both model descriptions, from the crate's Cargo metadata (`authors`,
-/// `license`).
-pub const COPYRIGHT: &str = concat!(
-    "Copyright (c) ",
-    env!("CARGO_PKG_AUTHORS"),
-    "; licensed under ",
-    env!("CARGO_PKG_LICENSE")
-);
-
 pub use controller::ControllerFmu;
+pub use metadata::COPYRIGHT;
 pub use plant::PlantFmu;
 pub use registry::{FmuModel, MODELS};

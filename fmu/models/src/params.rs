@@ -1,7 +1,8 @@
 //! Parameters → an `amsim_controller::Scenario`. A parameter whose name is a scenario key
-//! (`cngftsm.position.lambda`, `plant.m`, …) is applied as a `key=value` override on the paper
-//! scenario, so the scenario's own validation (ranges, odd exponents, enum names) checks it and
-//! its error names the parameter.
+//! (`cngftsm.position.lambda`, `plant.m`, …) is set on the paper scenario at that key as a
+//! typed value ([`Scenario::with_values`]: a Real is the same `f64`, bit for bit, never text),
+//! so the scenario's own validation (ranges, odd exponents, enum names) checks it and its
+//! error names the parameter.
 
 use amsim_controller::limits::{MAX_H, MAX_INTERVALS, MAX_SUBSTEPS, MIN_H};
 use amsim_controller::scenario::ScenarioError;
@@ -11,13 +12,21 @@ use amsim_fmi2::store::HasParams;
 use amsim_fmi2::variable::{format_real, Access, Causality};
 use amsim_fmi2::{Bounds, ModelError, VariableTable};
 
-/// The value as a TOML value literal.
-pub fn toml_literal(v: &Value) -> String {
+/// The value as a TOML value of the same type (a Real keeps its bits).
+pub fn toml_value(v: &Value) -> toml::Value {
     match v {
-        Value::Real(x) => format_real(*x),
-        Value::Integer(i) => i.to_string(),
-        Value::Boolean(b) => b.to_string(),
-        Value::String(s) => toml::Value::String(s.clone()).to_string(),
+        Value::Real(x) => toml::Value::Float(*x),
+        Value::Integer(i) => toml::Value::Integer(i64::from(*i)),
+        Value::Boolean(b) => toml::Value::Boolean(*b),
+        Value::String(s) => toml::Value::String(s.clone()),
+    }
+}
+
+/// A TOML value as a parameter error shows it (`1.8`, `true`, `"sat"`).
+fn literal(v: &toml::Value) -> String {
+    match v {
+        toml::Value::Float(x) => format_real(*x),
+        other => other.to_string(),
     }
 }
 
@@ -32,9 +41,13 @@ fn is_start<M>(access: &Access<M>, v: &Value) -> bool {
     }
 }
 
-/// The `key=value` overrides of the scenario-key parameters of `m` (all of them with `all`,
-/// otherwise only those that differ from their start values).
-pub fn overrides<M: HasParams>(m: &M, is_key: impl Fn(&str) -> bool, all: bool) -> Vec<String> {
+/// The scenario-key parameters of `m` as `(key, value)` (all of them with `all`, otherwise
+/// only those that differ from their start values), in value-reference order.
+pub fn scenario_values<M: HasParams>(
+    m: &M,
+    is_key: impl Fn(&str) -> bool,
+    all: bool,
+) -> Vec<(&'static str, toml::Value)> {
     let vars = M::variables();
     m.params()
         .iter()
@@ -43,7 +56,7 @@ pub fn overrides<M: HasParams>(m: &M, is_key: impl Fn(&str) -> bool, all: bool) 
             (var.causality == Causality::Parameter
                 && is_key(var.name)
                 && (all || !is_start(&var.access, v)))
-            .then(|| format!("{}={}", var.name, toml_literal(v)))
+            .then(|| (var.name, toml_value(v)))
         })
         .collect()
 }
@@ -57,21 +70,25 @@ pub fn scenario<M: HasParams>(
     is_key: impl Fn(&str) -> bool,
     all: bool,
 ) -> Result<Scenario, ModelError> {
-    let mut ov = overrides(m, &is_key, all);
-    let h = ov
-        .iter()
-        .find_map(|o| o.strip_prefix("simulation.h="))
-        .map(str::to_string)
-        .unwrap_or_else(|| format_real(Scenario::paper().simulation.h));
-    ov.push(format!("simulation.duration={h}"));
-    Scenario::parse("", source, &ov).map_err(|e| match e {
-        ScenarioError::Override { arg, message } => ModelError::Parameter {
-            name: arg,
-            reason: message,
-        },
-        other => ModelError::Configuration {
-            source: Box::new(other),
-        },
+    let mut values = scenario_values(m, &is_key, all);
+    let h = values.iter().find(|(k, _)| *k == "simulation.h").map_or(
+        toml::Value::Float(Scenario::paper().simulation.h),
+        |(_, v)| v.clone(),
+    );
+    values.push(("simulation.duration", h));
+    Scenario::with_values("", source, values.iter().map(|(k, v)| (*k, v.clone()))).map_err(|e| {
+        match e {
+            ScenarioError::Value { key, message } => {
+                let shown = values.iter().find(|(k, _)| *k == key);
+                ModelError::Parameter {
+                    name: shown.map_or(key, |(k, v)| format!("{k}={}", literal(v))),
+                    reason: message,
+                }
+            }
+            other => ModelError::Configuration {
+                source: Box::new(other),
+            },
+        }
     })
 }
 
@@ -198,14 +215,14 @@ pub fn scenario_bounds(name: &str, integer: bool) -> Bounds {
     }
     let tiny = if integer { 1.0 } else { f64::from_bits(1) };
     let admits = |v: f64| {
-        let literal = if integer {
-            format!("{}", v as i64)
+        let value = if integer {
+            toml::Value::Integer(v as i64)
         } else {
-            format_real(v)
+            toml::Value::Float(v)
         };
         !matches!(
-            Scenario::parse("", "bounds", &[format!("{name}={literal}")]),
-            Err(ScenarioError::Override { .. })
+            Scenario::with_values("", "bounds", [(name, value)]),
+            Err(ScenarioError::Value { .. })
         )
     };
     match (admits(-tiny), admits(0.0), admits(tiny)) {

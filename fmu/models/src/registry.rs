@@ -4,7 +4,9 @@
 //! export folders agree. A new FMU is its model module here, its two-file export crate and one
 //! entry below.
 
-use crate::{docs, ControllerFmu, PlantFmu};
+use crate::controller::ControllerFmu;
+use crate::docs;
+use crate::plant::PlantFmu;
 use amsim_fmi2::variable::{format_real, Access, Causality, VarType};
 use amsim_fmi2::{description, documentation, Model};
 

@@ -53,10 +53,14 @@ fn parameter_start_values_are_the_paper_scenario() {
     let mut paper = Scenario::paper();
     paper.simulation.duration = paper.simulation.h;
     assert_eq!(all, paper);
-    let (sc, kind) = c.configuration().unwrap();
+    let config = c.configuration().unwrap();
     assert_eq!(
-        (sc, kind),
-        (paper.clone(), amsim_controller::ControllerKind::Cngftsm)
+        (config.scenario, config.kind, config.external),
+        (
+            paper.clone(),
+            amsim_controller::ControllerKind::Cngftsm,
+            false
+        )
     );
     let p = PlantFmu::new();
     let mut sc = p.configuration().unwrap();

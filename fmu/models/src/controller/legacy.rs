@@ -5,7 +5,11 @@
 //! upgraded controller continues exactly as the first interface would have. The second had
 //! no off-grid communication points; the third differs from today's only in variabilities.
 
+use super::guid::{GUID_V1, GUID_V2, GUID_V3};
+use super::model::ControllerFmu;
 use super::state::{ControllerState, RunState};
+use super::variables::NEW_IN_V3;
+use crate::adapter::Saved;
 use amsim_controller::closed_loop::ControllerOutput;
 use amsim_controller::law::LawState;
 use amsim_controller::observer::ObserverState;
@@ -13,9 +17,6 @@ use amsim_controller::signals::Command;
 use amsim_fmi2::snapshot::{decode_payload, Snapshot};
 use amsim_fmi2::ModelError;
 use serde::Deserialize;
-
-/// The GUID of the controller's first interface.
-pub const GUID_V1: &str = "amsim-controller-fmi2-v1-i0377e253a0e70c44";
 
 /// The settable variables of the first interface, in its table order (its parameters, then
 /// its inputs).
@@ -145,28 +146,30 @@ struct ControllerStateV1 {
 }
 
 /// Upgrade a first-interface payload.
-pub fn upgrade_v1(payload: &[u8]) -> Result<Snapshot<ControllerState>, ModelError> {
+pub fn upgrade_v1(payload: &[u8]) -> Result<Snapshot<Saved<ControllerState>>, ModelError> {
     let old: Snapshot<ControllerStateV1> =
         decode_payload(payload).map_err(|source| ModelError::Upgrade {
             guid: GUID_V1,
             source,
         })?;
-    let values = crate::upgrade::values_by_name::<super::ControllerFmu>(V1_SETTABLE, old.values)?;
+    let values = crate::upgrade::values_by_name::<ControllerFmu>(V1_SETTABLE, old.values)?;
     Ok(Snapshot {
         lifecycle: old.lifecycle,
         values,
         last_successful_time: old.last_successful_time,
-        model: ControllerState {
+        model: Saved {
             start_time: old.model.start_time,
-            inputs_changed: old.model.inputs_changed,
-            run: old.model.run.map(|r| RunState {
-                k: r.k,
-                applied: r.applied,
-                stack: r.stack.upgrade(),
-                base: r.base.upgrade(),
-                published: r.published,
-                off_grid: None,
-            }),
+            model: ControllerState {
+                inputs_changed: old.model.inputs_changed,
+                run: old.model.run.map(|r| RunState {
+                    k: r.k,
+                    applied: r.applied,
+                    stack: r.stack.upgrade(),
+                    base: r.base.upgrade(),
+                    published: r.published,
+                    off_grid: None,
+                }),
+            },
         },
     })
 }
@@ -189,47 +192,49 @@ struct ControllerStateV2 {
 }
 
 /// Upgrade a second-interface payload: its settable variables were today's without
-/// [`super::variables::NEW_IN_V3`] (which take their start values), and its communication
+/// [`NEW_IN_V3`] (which take their start values), and its communication
 /// points were always samples.
-pub fn upgrade_v2(payload: &[u8]) -> Result<Snapshot<ControllerState>, ModelError> {
+pub fn upgrade_v2(payload: &[u8]) -> Result<Snapshot<Saved<ControllerState>>, ModelError> {
     use amsim_fmi2::VariableTable;
     let old: Snapshot<ControllerStateV2> =
         decode_payload(payload).map_err(|source| ModelError::Upgrade {
-            guid: super::GUID_V2,
+            guid: GUID_V2,
             source,
         })?;
-    let v2_names: Vec<&str> = super::ControllerFmu::variables()
+    let v2_names: Vec<&str> = ControllerFmu::variables()
         .iter()
         .filter(|v| crate::upgrade::settable_start(&v.access).is_some())
         .map(|v| v.name)
-        .filter(|n| !super::variables::NEW_IN_V3.contains(n))
+        .filter(|n| !NEW_IN_V3.contains(n))
         .collect();
-    let values = crate::upgrade::values_by_name::<super::ControllerFmu>(&v2_names, old.values)?;
+    let values = crate::upgrade::values_by_name::<ControllerFmu>(&v2_names, old.values)?;
     Ok(Snapshot {
         lifecycle: old.lifecycle,
         values,
         last_successful_time: old.last_successful_time,
-        model: ControllerState {
+        model: Saved {
             start_time: old.model.start_time,
-            inputs_changed: old.model.inputs_changed,
-            run: old.model.run.map(|r| RunState {
-                k: r.k,
-                applied: r.applied,
-                stack: r.stack,
-                base: r.base,
-                published: r.published,
-                off_grid: None,
-            }),
+            model: ControllerState {
+                inputs_changed: old.model.inputs_changed,
+                run: old.model.run.map(|r| RunState {
+                    k: r.k,
+                    applied: r.applied,
+                    stack: r.stack,
+                    base: r.base,
+                    published: r.published,
+                    off_grid: None,
+                }),
+            },
         },
     })
 }
 
-/// Upgrade a third-interface payload ([`super::GUID_V3`]): the same settable variables in the
+/// Upgrade a third-interface payload ([`GUID_V3`]): the same settable variables in the
 /// same order and the same state layout as today's; only the law gains, `reference.*` and
 /// `options.force_kp/ki` were `fixed` instead of `tunable`.
-pub fn upgrade_v3(payload: &[u8]) -> Result<Snapshot<ControllerState>, ModelError> {
+pub fn upgrade_v3(payload: &[u8]) -> Result<Snapshot<Saved<ControllerState>>, ModelError> {
     decode_payload(payload).map_err(|source| ModelError::Upgrade {
-        guid: super::GUID_V3,
+        guid: GUID_V3,
         source,
     })
 }

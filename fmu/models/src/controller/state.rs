@@ -1,7 +1,8 @@
 //! The controller FMU's dynamic state as `fmi2GetFMUstate` saves it. It is made of the core
 //! crate's own snapshot types (which derive serde), so a field added to the core is saved
 //! without a copy here; their postcard encoding is field after field, the same bytes as the
-//! mirror structs this module held up to interface v2 (the committed golden blobs load).
+//! mirror structs this module held up to interface v2 (the committed golden blobs load). The
+//! adapter saves the start time before it ([`crate::adapter::Saved`]).
 
 use amsim_controller::closed_loop::ControllerOutput;
 use amsim_controller::law::LawState;
@@ -12,11 +13,9 @@ use serde::{Deserialize, Serialize};
 /// Observer and law state.
 pub type StackState = (ObserverState, LawState);
 
-/// The controller FMU's dynamic state.
+/// The controller FMU's dynamic state after the start time.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ControllerState {
-    /// Start time of the experiment, s.
-    pub start_time: f64,
     /// Inputs changed since the last published output.
     pub inputs_changed: bool,
     /// The running loop, once initialization has started.

@@ -4,7 +4,8 @@
 //! ([`amsim_controller::Scenario::gain_params`]), between the other parameters and the inputs;
 //! they, the `reference.*` set-points and `options.force_kp/ki` are tunable, the rest fixed.
 
-use super::ControllerFmu;
+use super::model::ControllerFmu;
+use super::step;
 use amsim_controller::law::param::{ParamValue, ScenarioParam};
 use amsim_controller::law::GAIN_PARAM_COUNT;
 use amsim_controller::{ControllerKind, Scenario};
@@ -23,10 +24,11 @@ macro_rules! meas {
             access: Access::Real {
                 unit: Some($unit),
                 start: 0.0,
-                get: |m, _| Ok(m.meas[$i]),
+                get: |m, _| Ok(m.inputs().meas[$i]),
                 set: Some(|m, _, v| {
-                    m.meas[$i] = v;
-                    m.inputs_changed = true;
+                    let i = m.inputs_mut();
+                    i.meas[$i] = v;
+                    i.inputs_changed = true;
                 }),
             },
             dependencies: Dependencies::None,
@@ -44,10 +46,11 @@ macro_rules! reference {
             access: Access::Real {
                 unit: Some($unit),
                 start: 0.0,
-                get: |m, _| Ok(m.refs[$i]),
+                get: |m, _| Ok(m.inputs().refs[$i]),
                 set: Some(|m, _, v| {
-                    m.refs[$i] = v;
-                    m.inputs_changed = true;
+                    let i = m.inputs_mut();
+                    i.refs[$i] = v;
+                    i.inputs_changed = true;
                 }),
             },
             dependencies: Dependencies::None,
@@ -65,7 +68,7 @@ macro_rules! out {
             access: Access::Real {
                 unit: $unit,
                 start: 0.0,
-                get: |m, _| m.output().map(|$o| $e),
+                get: |m, _| step::output(m).map(|$o| $e),
                 set: None,
             },
             dependencies: Dependencies::AllInputs,
@@ -148,10 +151,11 @@ macro_rules! tail {
         access: Access::Real {
             unit: Some("N"),
             start: 0.0,
-            get: |m, _| Ok(m.force_meas),
+            get: |m, _| Ok(m.inputs().force_meas),
             set: Some(|m, _, v| {
-                m.force_meas = v;
-                m.inputs_changed = true;
+                let i = m.inputs_mut();
+                i.force_meas = v;
+                i.inputs_changed = true;
             }),
         },
         dependencies: Dependencies::None,
@@ -184,10 +188,11 @@ macro_rules! tail {
         variability: Variability::Discrete,
         access: Access::Boolean {
             start: false,
-            get: |m, _| Ok(m.force_mode),
+            get: |m, _| Ok(m.inputs().force_mode),
             set: Some(|m, _, v| {
-                m.force_mode = v;
-                m.inputs_changed = true;
+                let i = m.inputs_mut();
+                i.force_mode = v;
+                i.inputs_changed = true;
             }),
         },
         dependencies: Dependencies::None,
@@ -273,7 +278,7 @@ macro_rules! tail {
         variability: Variability::Discrete,
         access: Access::Boolean {
             start: false,
-            get: |m, _| m.output().map(|o| o.reference.force_mode),
+            get: |m, _| step::output(m).map(|o| o.reference.force_mode),
             set: None,
         },
         dependencies: Dependencies::AllInputs,
@@ -285,7 +290,7 @@ macro_rules! tail {
         variability: Variability::Discrete,
         access: Access::Integer {
             start: 0,
-            get: |m, _| m.tilt_guard_hits(),
+            get: |m, _| step::tilt_guard_hits(m),
             set: None,
         },
         dependencies: Dependencies::AllInputs,
@@ -349,7 +354,7 @@ pub const NON_SCENARIO: &[&str] = &[
     crate::params::MAX_SAMPLES,
 ];
 
-/// The settable variables that the second interface (GUID [`super::GUID_V2`]) did not have.
+/// The settable variables that the second interface (GUID [`super::guid::GUID_V2`]) did not have.
 pub const NEW_IN_V3: &[&str] = &[crate::params::MAX_SAMPLES];
 
 /// The value reference of the input or output called `name` (evaluated at compile time; a

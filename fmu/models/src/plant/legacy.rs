@@ -1,13 +1,15 @@
 //! Reading FMU states serialized by the plant's earlier interfaces. The first
-//! ([`super::GUID_V1`]): its model state had no rotor states and no held force-sensor reading,
+//! ([`GUID_V1`]): its model state had no rotor states and no held force-sensor reading,
 //! and its settable variables were the first ones of today's table, so an old state is today's
 //! with every contact and realism parameter at its start value (no surface: the reading is 0).
-//! The second ([`super::GUID_V2`]) had no sub-sample time (its communication points were
+//! The second ([`GUID_V2`]) had no sub-sample time (its communication points were
 //! always on the grid: offset 0) and no `fmu.max_samples_per_step` (appended at its start
 //! value).
 
+use super::guid::{GUID_V1, GUID_V2};
+use super::state::PlantState;
 use super::variables::{V1_VARIABLES, V2_VARIABLES, VARIABLES};
-use super::PlantState;
+use crate::adapter::Saved;
 use crate::upgrade::settable_start;
 use amsim_fmi2::snapshot::{decode_payload, Snapshot};
 use amsim_fmi2::ModelError;
@@ -21,10 +23,10 @@ struct PlantStateV1 {
 }
 
 /// Upgrade a first-interface payload.
-pub fn upgrade_v1(payload: &[u8]) -> Result<Snapshot<PlantState>, ModelError> {
+pub fn upgrade_v1(payload: &[u8]) -> Result<Snapshot<Saved<PlantState>>, ModelError> {
     let old: Snapshot<PlantStateV1> =
         decode_payload(payload).map_err(|source| ModelError::Upgrade {
-            guid: super::GUID_V1,
+            guid: GUID_V1,
             source,
         })?;
     let mut values = old.values;
@@ -37,11 +39,13 @@ pub fn upgrade_v1(payload: &[u8]) -> Result<Snapshot<PlantState>, ModelError> {
         lifecycle: old.lifecycle,
         values,
         last_successful_time: old.last_successful_time,
-        model: PlantState {
+        model: Saved {
             start_time: old.model.start_time,
-            run: old.model.run.map(|(k, x)| (k, x, 0.0)),
-            rotors: None,
-            offset: 0.0,
+            model: PlantState {
+                run: old.model.run.map(|(k, x)| (k, x, 0.0)),
+                rotors: None,
+                offset: 0.0,
+            },
         },
     })
 }
@@ -55,10 +59,10 @@ struct PlantStateV2 {
 }
 
 /// Upgrade a second-interface payload.
-pub fn upgrade_v2(payload: &[u8]) -> Result<Snapshot<PlantState>, ModelError> {
+pub fn upgrade_v2(payload: &[u8]) -> Result<Snapshot<Saved<PlantState>>, ModelError> {
     let old: Snapshot<PlantStateV2> =
         decode_payload(payload).map_err(|source| ModelError::Upgrade {
-            guid: super::GUID_V2,
+            guid: GUID_V2,
             source,
         })?;
     let mut values = old.values;
@@ -71,11 +75,13 @@ pub fn upgrade_v2(payload: &[u8]) -> Result<Snapshot<PlantState>, ModelError> {
         lifecycle: old.lifecycle,
         values,
         last_successful_time: old.last_successful_time,
-        model: PlantState {
+        model: Saved {
             start_time: old.model.start_time,
-            run: old.model.run,
-            rotors: old.model.rotors,
-            offset: 0.0,
+            model: PlantState {
+                run: old.model.run,
+                rotors: old.model.rotors,
+                offset: 0.0,
+            },
         },
     })
 }

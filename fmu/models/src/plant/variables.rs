@@ -1,13 +1,14 @@
 //! The plant FMU's variable table: value reference = position in [`VARIABLES`]. Inputs and
 //! outputs carry the CSV column names of MODEL.md §9; parameters carry the scenario-file keys
-//! (the `disturbance.*` ones describe the profile, see [`super::PlantFmu`]). The realism
+//! (the `disturbance.*` ones describe the profile, see `configuration`). The realism
 //! parameters (`sensors.*`, `actuators.*`, `mismatch.*`, MODEL.md §12) come
 //! last, so the value references of the earlier interface are unchanged.
 //!
 //! The state outputs `x … r` are what the plant's sensors report at t_k: the true state with
 //! `[sensors]` off (the default), the noisy measurement otherwise — the controller's input.
 
-use super::PlantFmu;
+use super::model::PlantFmu;
+use super::outputs;
 use amsim_fmi2::{param, Access, Causality, Dependencies, Variability, Variable};
 
 type V = Variable<PlantFmu>;
@@ -28,8 +29,8 @@ macro_rules! input {
             access: Access::Real {
                 unit: Some($unit),
                 start: 0.0,
-                get: |m, _| Ok(m.u[$i]),
-                set: Some(|m, _, v| m.u[$i] = v),
+                get: |m, _| Ok(m.inputs().u[$i]),
+                set: Some(|m, _, v| m.inputs_mut().u[$i] = v),
             },
             dependencies: Dependencies::None,
         }
@@ -56,9 +57,9 @@ macro_rules! out {
 
 macro_rules! state_out {
     ($i:expr, $name:literal, $unit:literal, $descr:literal) => {
-        out!($name, $unit, Dependencies::None, $descr, |m| m
-            .measured()
-            .map(|s| s[$i]))
+        out!($name, $unit, Dependencies::None, $descr, |m| {
+            outputs::measured(m).map(|s| s[$i])
+        })
     };
 }
 
@@ -122,77 +123,77 @@ pub static VARIABLES: &[V] = &[
         "N",
         Dependencies::None,
         "Contact force as the paper reports it, m g tan(theta)",
-        |m| m.contact_force()
+        |m| outputs::contact_force(m)
     ),
     out!(
         "Fx_thrust",
         "N",
         Dependencies::Inputs(&["U1"]),
         "Horizontal thrust U1 (cphi stheta cpsi + sphi spsi) with the current input U1",
-        |m| m.thrust_x()
+        |m| outputs::thrust_x_now(m)
     ),
     out!(
         "Dx_m",
         "m/s2",
         Dependencies::None,
         "True disturbance D_x/m",
-        |m| m.truth().map(|t| t.d_m[0])
+        |m| outputs::truth(m).map(|t| t.d_m[0])
     ),
     out!(
         "Dy_m",
         "m/s2",
         Dependencies::None,
         "True disturbance D_y/m",
-        |m| m.truth().map(|t| t.d_m[1])
+        |m| outputs::truth(m).map(|t| t.d_m[1])
     ),
     out!(
         "Dz_m",
         "m/s2",
         Dependencies::None,
         "True disturbance D_z/m",
-        |m| m.truth().map(|t| t.d_m[2])
+        |m| outputs::truth(m).map(|t| t.d_m[2])
     ),
     out!(
         "L_phi",
         "rad/s2",
         Dependencies::None,
         "True lumped roll disturbance (gyroscopic + external)",
-        |m| m.truth().map(|t| t.l[0])
+        |m| outputs::truth(m).map(|t| t.l[0])
     ),
     out!(
         "L_theta",
         "rad/s2",
         Dependencies::None,
         "True lumped pitch disturbance",
-        |m| m.truth().map(|t| t.l[1])
+        |m| outputs::truth(m).map(|t| t.l[1])
     ),
     out!(
         "L_psi",
         "rad/s2",
         Dependencies::None,
         "True lumped yaw disturbance",
-        |m| m.truth().map(|t| t.l[2])
+        |m| outputs::truth(m).map(|t| t.l[2])
     ),
     out!(
         "D_phi",
         "rad/s2",
         Dependencies::None,
         "External roll disturbance alone",
-        |m| m.external_attitude(0)
+        |m| outputs::external_attitude(m, 0)
     ),
     out!(
         "D_theta",
         "rad/s2",
         Dependencies::None,
         "External pitch disturbance alone",
-        |m| m.external_attitude(1)
+        |m| outputs::external_attitude(m, 1)
     ),
     out!(
         "D_psi",
         "rad/s2",
         Dependencies::None,
         "External yaw disturbance alone",
-        |m| m.external_attitude(2)
+        |m| outputs::external_attitude(m, 2)
     ),
     param!(Boolean "contact.enabled", false, "Contact surface (the board) present"),
     param!(Real "contact.point.x", Some("m"), 0.0, "A point of the contact plane: x"),
@@ -237,32 +238,23 @@ pub static VARIABLES: &[V] = &[
         "N",
         Dependencies::None,
         "True normal contact force at the tool tip (0 without contact)",
-        |m| m.truth().map(|t| t.contact)
+        |m| outputs::truth(m).map(|t| t.contact)
     ),
     out!(
         "F_meas",
         "N",
         Dependencies::None,
         "The board sensor's reading of the contact force (held between sensor samples, with noise)",
-        |m| m.truth().map(|t| t.measured)
+        |m| outputs::truth(m).map(|t| t.measured)
     ),
     param!(Integer "fmu.max_samples_per_step", crate::params::MAX_SAMPLES_DEFAULT,
         "Most sample periods h one fmi2DoStep may integrate (>= 1); a longer step returns fmi2Error"),
 ];
 
-/// Number of variables of the second interface (GUID [`super::GUID_V2`]): the parameters of
+/// Number of variables of the second interface (GUID [`super::guid::GUID_V2`]): the parameters of
 /// the third (variable communication steps) follow them.
 pub const V2_VARIABLES: usize = 97;
 
-/// Number of variables of the first interface (GUID [`super::GUID_V1`]): the contact and
+/// Number of variables of the first interface (GUID [`super::guid::GUID_V1`]): the contact and
 /// realism parameters and the contact-force outputs of the second follow them.
 pub const V1_VARIABLES: usize = 60;
-
-/// Whether a parameter is a scenario key (the disturbance ones and the plane's vector
-/// components are assembled separately).
-pub fn is_scenario_key(name: &str) -> bool {
-    !(name.starts_with("disturbance.")
-        || name.starts_with("fmu.")
-        || name.starts_with("contact.point.")
-        || name.starts_with("contact.normal."))
-}
