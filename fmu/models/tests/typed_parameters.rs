@@ -29,10 +29,8 @@ fn text_path<M: HasParams>(m: &M, is_key: impl Fn(&str) -> bool) -> Result<Scena
         .iter()
         .filter_map(|(vr, v)| {
             let var = &vars[vr as usize];
-            (var.causality == Causality::Parameter
-                && is_key(var.name)
-                && !is_start(&var.access, v))
-            .then(|| format!("{}={}", var.name, literal(v)))
+            (var.causality == Causality::Parameter && is_key(var.name) && !is_start(&var.access, v))
+                .then(|| format!("{}={}", var.name, literal(v)))
         })
         .collect();
     let h = ov
@@ -148,7 +146,10 @@ fn every_parameter_agrees<S: ScenarioModel>() {
         }
     }
     // Both outcomes were exercised for the model.
-    assert!(accepted > keys.len() && refused > 10, "{accepted} accepted, {refused} refused");
+    assert!(
+        accepted > keys.len() && refused > 10,
+        "{accepted} accepted, {refused} refused"
+    );
     // Several parameters at once: the first refused (in value-reference order) is named.
     let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
     let mut next = |n: usize| {
