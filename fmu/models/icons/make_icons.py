@@ -1,9 +1,10 @@
 """Draws the two FMUs' `model.png` icons (128 x 128 RGBA) with the standard library only, so
-the committed PNGs can be remade byte for byte: `python3 fmu/models/icons/make_icons.py`.
+the committed PNGs can be remade byte for byte: `python3 fmu/models/icons/make_icons.py`. Each
+is written to its model's folder, `fmu/models/src/<model>/icon.png`.
 
-- controller.png: a feedback loop (a block with an arrow in, an arrow out and the return path)
+- controller: a feedback loop (a block with an arrow in, an arrow out and the return path)
   on blue;
-- plant.png: the aerial manipulator from above (four rotors on an X frame and the arm) on green.
+- plant: the aerial manipulator from above (four rotors on an X frame and the arm) on green.
 """
 
 import math
@@ -99,5 +100,5 @@ def plant():
 if __name__ == "__main__":
     here = os.path.dirname(os.path.abspath(__file__))
     for name, draw in [("controller", controller), ("plant", plant)]:
-        with open(os.path.join(here, f"{name}.png"), "wb") as f:
+        with open(os.path.join(here, "..", "src", name, "icon.png"), "wb") as f:
             f.write(png(draw()))

@@ -6,19 +6,18 @@
 //!
 //! Both call exactly the functions of the in-process loop (`ControllerStack::sample`,
 //! `PlantStack::measure/truth/advance`) with time t_k = k·h from a step counter, so a
-//! Gauss-Seidel wiring of the two reproduces `amsim simulate` bit for bit. [`MODELS`] lists
-//! them; the cdylib crates `fmu/export/<name>/` only export these types.
+//! Gauss-Seidel wiring of the two reproduces `amsim simulate` bit for bit. Each is one folder on
+//! the generic [`adapter`] (a `ScenarioModel`); [`MODELS`] lists them; the cdylib crates
+//! `fmu/export/<name>/` only export these types.
 
 #![warn(missing_docs)]
 #![forbid(unsafe_code)]
 
 pub mod adapter;
-pub mod controller;
-pub mod docs;
 pub mod golden;
 pub mod metadata;
 pub mod params;
-pub mod plant;
+#[macro_use]
 pub mod registry;
 pub mod timing;
 pub mod units;
@@ -27,4 +26,7 @@ pub mod upgrade;
 pub use controller::ControllerFmu;
 pub use metadata::COPYRIGHT;
 pub use plant::PlantFmu;
-pub use registry::{FmuModel, MODELS};
+pub use registry::FmuModel;
+
+// The FMU models: each a folder `fmu/models/src/<folder>/` and one entry here.
+models!(controller::ControllerFmu, plant::PlantFmu);

@@ -1,12 +1,12 @@
-//! [`MODELS`]: the one list of FMUs this repository builds. The workspace takes every
-//! `fmu/export/<name>/` cdylib crate (a members glob), `cargo xtask fmu` packages exactly the
-//! models listed here, and the tests iterate over it; a test checks that the list and the
-//! export folders agree. A new FMU is its model module here, its two-file export crate and one
-//! entry below.
+//! `models!` and [`FmuModel`]: the one list of FMUs this repository builds is the crate root's
+//! `models!` invocation, which declares each model's module and lists it in
+//! [`crate::MODELS`]. The workspace takes every `fmu/export/<name>/` cdylib crate (a members
+//! glob), `cargo xtask fmu` packages exactly the models listed, and the tests iterate over
+//! them; a test checks that the list and the export folders agree. A new FMU is its model
+//! folder `fmu/models/src/<name>/` (its `ScenarioModel`, variables, step, state, `intro.rs`
+//! and `icon.png`), one entry in that list and its two-file export crate `fmu/export/<name>/`
+//! (docs/architecture.md, "How to add an FMU model").
 
-use crate::controller::ControllerFmu;
-use crate::docs;
-use crate::plant::PlantFmu;
 use amsim_fmi2::variable::{format_real, Access, Causality, VarType};
 use amsim_fmi2::{description, documentation, Model};
 
@@ -76,8 +76,8 @@ pub struct FmuModel {
     pub model_description: fn() -> String,
     /// The introduction of `documentation/index.html`.
     pub intro: &'static str,
-    /// `model.png`, the icon at the archive's root (`fmu/models/icons/`, drawn by its
-    /// `make_icons.py`).
+    /// `model.png`, the icon at the archive's root (the model folder's `icon.png`, drawn by
+    /// `fmu/models/icons/make_icons.py`).
     pub icon: &'static [u8],
     documentation: fn(&str) -> String,
     /// Every variable, in value-reference order (for the system files).
@@ -118,18 +118,23 @@ impl FmuModel {
     }
 }
 
-/// Every FMU of the repository.
-pub const MODELS: &[FmuModel] = &[
-    FmuModel::of::<ControllerFmu>(
-        "controller",
-        "amsim-fmu-controller",
-        docs::CONTROLLER_INTRO,
-        include_bytes!("../icons/controller.png"),
-    ),
-    FmuModel::of::<PlantFmu>(
-        "plant",
-        "amsim-fmu-plant",
-        docs::PLANT_INTRO,
-        include_bytes!("../icons/plant.png"),
-    ),
-];
+/// Declare the FMU models: `models!(folder::Type, …)` declares each model's module
+/// `fmu/models/src/<folder>/` and lists it in `MODELS` with its exported instance type
+/// `<folder>::<Type>`, documentation introduction `<folder>::intro::INTRO`, icon
+/// `<folder>/icon.png` and cdylib crate `fmu/export/<folder>/` named `amsim-fmu-<folder>`.
+/// Invoked once, in the crate root: its list is the one list of FMU models.
+macro_rules! models {
+    ($($folder:ident :: $fmu:ident),+ $(,)?) => {
+        $(pub mod $folder;)+
+
+        /// Every FMU of the repository.
+        pub const MODELS: &[$crate::registry::FmuModel] = &[$(
+            $crate::registry::FmuModel::of::<$folder::$fmu>(
+                stringify!($folder),
+                concat!("amsim-fmu-", stringify!($folder)),
+                $folder::intro::INTRO,
+                include_bytes!(concat!(stringify!($folder), "/icon.png")),
+            ),
+        )+];
+    };
+}

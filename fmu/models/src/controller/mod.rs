@@ -28,6 +28,7 @@
 //!   (the observer is fed the command the plant actually received).
 
 pub mod guid;
+pub mod intro;
 mod legacy;
 pub mod model;
 pub mod state;

@@ -21,6 +21,7 @@
 
 pub mod configuration;
 pub mod guid;
+pub mod intro;
 mod legacy;
 pub mod model;
 mod outputs;
