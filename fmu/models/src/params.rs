@@ -79,9 +79,12 @@ pub fn scenario<M: HasParams>(
     Scenario::with_values("", source, values.iter().map(|(k, v)| (*k, v.clone()))).map_err(|e| {
         match e {
             ScenarioError::Value { key, message } => {
-                let shown = values.iter().find(|(k, _)| *k == key);
+                // Named as `key=value`, cut as the scenario cuts what it echoes.
+                let shown = values.iter().find(|(k, _)| *k == key).map(|(k, v)| {
+                    amsim_controller::echo::cut(&format!("{k}={}", literal(v))).into_owned()
+                });
                 ModelError::Parameter {
-                    name: shown.map_or(key, |(k, v)| format!("{k}={}", literal(v))),
+                    name: shown.unwrap_or(key),
                     reason: message,
                 }
             }

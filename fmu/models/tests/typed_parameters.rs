@@ -113,6 +113,7 @@ fn trials<M>(access: &Access<M>) -> Vec<Value> {
                 Value::String(format!("{start}x")),
                 Value::String("1.5".into()),
                 Value::String(String::new()),
+                Value::String("long ".repeat(100)),
             ])
             .collect(),
     }
