@@ -15,9 +15,10 @@
 //! `fmu.max_samples_per_step` samples is refused and changes nothing.
 //!
 //! Tunable parameters (the law gains, `reference.*`, `options.force_kp/ki`) set between steps
-//! act from the next sample computed: the stack is rebuilt with them and restored to the
-//! running one's observer and law state (`ControllerFmu::retune`); a sample already read is
-//! committed as read. Everything the ESO's precomputed discretization depends on is fixed.
+//! act from the next sample computed: at the next read or step the adapter has the stack
+//! rebuilt with them and restored to the running one's observer and law state
+//! (`Controller::retune`); a sample already read is committed as read. Everything the ESO's
+//! precomputed discretization depends on is fixed.
 //!
 //! - A Gauss-Seidel master (set plant outputs → read controller outputs → set plant inputs →
 //!   step both) therefore runs exactly the in-process loop, bit for bit.
