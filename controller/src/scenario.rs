@@ -551,6 +551,62 @@ mod tests {
         assert!(e.contains("key=value"), "{e}");
     }
 
+    #[test]
+    fn typed_values_set_keys_with_their_bits_and_refusals_name_the_first_bad_key() {
+        let m = f64::from_bits(0.1f64.to_bits() + 1);
+        let s = Scenario::with_values(
+            PAPER_TOML,
+            "paper",
+            [
+                ("plant.m", toml::Value::Float(m)),
+                ("initial.x", toml::Value::Float(-0.0)),
+                ("simulation.substeps", toml::Value::Integer(3)),
+                ("options.switching", toml::Value::String("sign".into())),
+            ],
+        )
+        .unwrap();
+        assert_eq!(s.plant.m.to_bits(), m.to_bits());
+        assert_eq!(s.initial.x.to_bits(), (-0.0f64).to_bits());
+        assert_eq!(s.simulation.substeps, 3);
+        assert_eq!(s.options.switching, crate::options::Switching::Sign);
+        // The same as the text path.
+        let t = Scenario::parse(
+            PAPER_TOML,
+            "paper",
+            &[
+                format!("plant.m={m:?}"),
+                "initial.x=-0.0".into(),
+                "simulation.substeps=3".into(),
+                "options.switching=sign".into(),
+            ],
+        )
+        .unwrap();
+        assert_eq!(format!("{s:?}"), format!("{t:?}"));
+        // The first value that fails is named, by its key; a cross-field check still runs.
+        let e = Scenario::with_values(
+            "",
+            "x",
+            [
+                ("plant.m", toml::Value::Float(2.0)),
+                ("simulation.substeps", toml::Value::Integer(0)),
+                ("plant.mass", toml::Value::Float(2.0)),
+            ],
+        )
+        .unwrap_err();
+        assert!(
+            matches!(&e, ScenarioError::Value { key, .. } if key == "simulation.substeps"),
+            "{e:?}"
+        );
+        assert!(e.to_string().starts_with("simulation.substeps: "), "{e}");
+        let e = Scenario::with_values("", "x", [("plant.mass", toml::Value::Float(2.0))])
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("plant.mass: ") && e.contains("mass"), "{e}");
+        let e = Scenario::with_values("", "x", [("simulation.h", toml::Value::Float(0.003))])
+            .unwrap_err();
+        assert!(matches!(e, ScenarioError::Inconsistent { .. }), "{e:?}");
+    }
+
     /// Every number that sizes a run's work is bounded, and the refusal names the key and the
     /// limit (docs/scenarios.md, Limits). Before the limits, `duration = 1e5` aborted on a 36 GB
     /// allocation, `h = 1e-9` likewise, `substeps = 1e9` was accepted (5·10¹¹ RK4 steps) and
