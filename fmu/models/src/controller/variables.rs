@@ -4,8 +4,8 @@
 //! ([`amsim_controller::Scenario::gain_params`]), between the other parameters and the inputs;
 //! they, the `reference.*` set-points and `options.force_kp/ki` are tunable, the rest fixed.
 
-use super::ControllerFmu;
-use amsim_controller::closed_loop::ControllerOutput;
+use super::model::{ControllerFmu, F_MEAS, MEAS, REAL_INPUTS, REAL_OUTPUTS, REFS};
+use super::step;
 use amsim_controller::law::param::{ParamValue, ScenarioParam};
 use amsim_controller::law::GAIN_PARAM_COUNT;
 use amsim_controller::{ControllerKind, Scenario};
@@ -24,10 +24,11 @@ macro_rules! meas {
             access: Access::Real {
                 unit: Some($unit),
                 start: 0.0,
-                get: |m, _| Ok(m.inputs[MEAS + $i]),
+                get: |m, _| Ok(m.inputs().real[MEAS + $i]),
                 set: Some(|m, _, v| {
-                    m.inputs[MEAS + $i] = v;
-                    m.inputs_changed = true;
+                    let i = m.inputs_mut();
+                    i.real[MEAS + $i] = v;
+                    i.inputs_changed = true;
                 }),
             },
             dependencies: Dependencies::None,
@@ -45,10 +46,11 @@ macro_rules! reference {
             access: Access::Real {
                 unit: Some($unit),
                 start: 0.0,
-                get: |m, _| Ok(m.inputs[REFS + $i]),
+                get: |m, _| Ok(m.inputs().real[REFS + $i]),
                 set: Some(|m, _, v| {
-                    m.inputs[REFS + $i] = v;
-                    m.inputs_changed = true;
+                    let i = m.inputs_mut();
+                    i.real[REFS + $i] = v;
+                    i.inputs_changed = true;
                 }),
             },
             dependencies: Dependencies::None,
@@ -66,7 +68,7 @@ macro_rules! out {
             access: Access::Real {
                 unit: $unit,
                 start: 0.0,
-                get: |m, _| m.output().map(|$o| $e),
+                get: |m, _| step::output(m).map(|$o| $e),
                 set: None,
             },
             dependencies: Dependencies::AllInputs,
@@ -149,10 +151,11 @@ macro_rules! tail {
         access: Access::Real {
             unit: Some("N"),
             start: 0.0,
-            get: |m, _| Ok(m.inputs[F_MEAS]),
+            get: |m, _| Ok(m.inputs().real[F_MEAS]),
             set: Some(|m, _, v| {
-                m.inputs[F_MEAS] = v;
-                m.inputs_changed = true;
+                let i = m.inputs_mut();
+                i.real[F_MEAS] = v;
+                i.inputs_changed = true;
             }),
         },
         dependencies: Dependencies::None,
@@ -185,10 +188,11 @@ macro_rules! tail {
         variability: Variability::Discrete,
         access: Access::Boolean {
             start: false,
-            get: |m, _| Ok(m.force_mode),
+            get: |m, _| Ok(m.inputs().force_mode),
             set: Some(|m, _, v| {
-                m.force_mode = v;
-                m.inputs_changed = true;
+                let i = m.inputs_mut();
+                i.force_mode = v;
+                i.inputs_changed = true;
             }),
         },
         dependencies: Dependencies::None,
@@ -274,7 +278,7 @@ macro_rules! tail {
         variability: Variability::Discrete,
         access: Access::Boolean {
             start: false,
-            get: |m, _| m.output().map(|o| o.reference.force_mode),
+            get: |m, _| step::output(m).map(|o| o.reference.force_mode),
             set: None,
         },
         dependencies: Dependencies::AllInputs,
@@ -286,7 +290,7 @@ macro_rules! tail {
         variability: Variability::Discrete,
         access: Access::Integer {
             start: 0,
-            get: |m, _| m.tilt_guard_hits(),
+            get: |m, _| step::tilt_guard_hits(m),
             set: None,
         },
         dependencies: Dependencies::AllInputs,
@@ -350,7 +354,7 @@ pub const NON_SCENARIO: &[&str] = &[
     crate::params::MAX_SAMPLES,
 ];
 
-/// The settable variables that the second interface (GUID [`super::GUID_V2`]) did not have.
+/// The settable variables that the second interface (GUID [`super::guid::GUID_V2`]) did not have.
 pub const NEW_IN_V3: &[&str] = &[crate::params::MAX_SAMPLES];
 
 /// The value reference of the input or output called `name` (evaluated at compile time; a
@@ -381,53 +385,13 @@ const fn eq(a: &[u8], b: &[u8]) -> bool {
     true
 }
 
-/// How many Real inputs there are: `x … r`, `F_meas`, `x_d … dF_d_ref`.
-pub const REAL_INPUTS: usize = 19;
-/// Index of `x` (the measured state, 12 values) in the Real inputs.
-pub const MEAS: usize = 0;
-/// Index of `F_meas` in the Real inputs.
-pub const F_MEAS: usize = 12;
-/// Index of `x_d` (the six external references) in the Real inputs.
-pub const REFS: usize = 13;
 /// Every Real input (`x … r`, `F_meas`, `x_d … dF_d_ref`, contiguous value references) as one
 /// block of direct slots (`Model::REAL_INPUT_BLOCK`): the master's per-sample `fmi2SetReal`.
 pub const REAL_INPUT_BLOCK: (u32, u32) = (vr_of("x"), REAL_INPUTS as u32);
 
-/// How many Real outputs there are: `U1 … U4` and the 18 diagnostics up to `s_psi`.
-pub const REAL_OUTPUTS: usize = 22;
 /// Every Real output (`U1 … s_psi`, contiguous value references) as one block
 /// (`Model::REAL_OUTPUT_BLOCK`): the master's per-sample `fmi2GetReal`.
 pub const REAL_OUTPUT_BLOCK: (u32, u32) = (vr_of("U1"), REAL_OUTPUTS as u32);
-
-/// The Real outputs of `o` in value-reference order (what the getters of `U1 … s_psi` give).
-#[inline]
-pub fn real_output_values(o: &ControllerOutput) -> [f64; REAL_OUTPUTS] {
-    let (c, e, d) = (&o.command, &o.estimates, &o.diagnostics);
-    [
-        c.u[0],
-        c.u[1],
-        c.u[2],
-        c.u[3],
-        c.virt[0],
-        c.virt[1],
-        c.virt[2],
-        d.phi_d,
-        d.theta_d,
-        o.reference.force,
-        e.d_m[0],
-        e.d_m[1],
-        e.d_m[2],
-        e.l[0],
-        e.l[1],
-        e.l[2],
-        d.s[0],
-        d.s[1],
-        d.s[2],
-        d.s[3],
-        d.s[4],
-        d.s[5],
-    ]
-}
 
 #[cfg(test)]
 mod tests {
