@@ -161,6 +161,16 @@ impl CsvStream {
         true
     }
 
+    /// Hand the rows queued so far to the writer now (instead of when a chunk is full), so that
+    /// it formats them while the caller does something else. Returns `false` once the writer
+    /// has failed.
+    pub fn flush(&mut self) -> bool {
+        if self.chunk.is_empty() {
+            return self.tx.is_some();
+        }
+        self.send()
+    }
+
     fn send(&mut self) -> bool {
         let Some(tx) = &self.tx else {
             return false;

@@ -13,6 +13,7 @@ pub mod fmu_signals;
 pub mod ipc_cli;
 pub mod law_arg;
 pub mod plot_decimate;
+pub mod png_file;
 pub mod plots;
 pub mod plots_bench;
 pub mod progress;

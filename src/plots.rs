@@ -1003,9 +1003,13 @@ fn render(dir: &Path, fig: &Figure) -> Result<PathBuf, PlotError> {
 }
 
 fn draw_figure(path: &Path, fig: &Figure) -> DrawResult {
-    let root = BitMapBackend::new(path, (WIDTH, HEIGHT)).into_drawing_area();
-    draw_on(&root, fig)?;
-    root.present()?;
+    let mut rgb = vec![0u8; WIDTH as usize * HEIGHT as usize * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, (WIDTH, HEIGHT)).into_drawing_area();
+        draw_on(&root, fig)?;
+        root.present()?;
+    }
+    crate::png_file::write(path, &rgb, (WIDTH, HEIGHT))?;
     Ok(())
 }
 

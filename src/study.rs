@@ -64,7 +64,8 @@ pub struct Timings {
     /// From start until the last loop finished (closed loops, metrics and decimation, with the
     /// CSVs formatted alongside), s.
     pub loops: f64,
-    /// Waiting after the loops for the CSV writers to finish, s.
+    /// Waiting after the plots for the CSV writers to finish (they format the last rows while
+    /// the reports and plots are made), s.
     pub csv_tail: f64,
     /// metrics.json, scenario.toml and the table, s.
     pub reports: f64,
@@ -187,8 +188,21 @@ struct Shared<'a> {
     progress: &'a AtomicU64,
 }
 
-/// One run: its loop with the row consumers.
-fn run_one(cx: Shared<'_>, run: RunKind, name: &str, label: &str, fmus: &Fmus<'_>) -> Outcome {
+/// A CSV still being written when its run's loop has finished.
+struct PendingCsv {
+    path: PathBuf,
+    stream: CsvStream,
+}
+
+/// One run: its loop with the row consumers. Its CSV, if still being formatted, is returned
+/// unfinished (the caller finishes it after the plots, so that both overlap).
+fn run_one(
+    cx: Shared<'_>,
+    run: RunKind,
+    name: &str,
+    label: &str,
+    fmus: &Fmus<'_>,
+) -> (Outcome, Option<PendingCsv>) {
     let sc = cx.sc;
     let started = Instant::now();
     let s = &sc.scenario;
@@ -204,47 +218,48 @@ fn run_one(cx: Shared<'_>, run: RunKind, name: &str, label: &str, fmus: &Fmus<'_
         // amsim's loop alone.
         let mut cl = ClosedLoop::new(s, kind);
         let rows = cl.rows();
-        let mut outcome = consume(cx, name, label, rows, || match cl.step_logged() {
+        let (mut outcome, csv) = consume(cx, name, label, rows, || match cl.step_logged() {
             None => Next::Done,
             Some((row, Ok(()))) => Next::Row(row),
             Some((row, Err(d))) => Next::Last(row, Stopped::Diverged(d)),
         });
         outcome.tilt_guard_hits = cl.controller.law().snapshot().tilt_guard_hits;
         outcome.loop_seconds = started.elapsed().as_secs_f64();
-        return outcome;
+        return (outcome, csv);
     }
     let stop = |e: crate::fmu_loop::Stop| match e {
         crate::fmu_loop::Stop::Diverged(d) => Stopped::Diverged(d),
         crate::fmu_loop::Stop::Fmu(e) => Stopped::Fmu(e.to_string()),
     };
-    let mut outcome = match FmuLoop::new(s, kind, controller_fmu, fmus.plant) {
+    let (mut outcome, csv) = match FmuLoop::new(s, kind, controller_fmu, fmus.plant) {
         Ok(mut l) => {
             let rows = l.rows();
-            let mut o = consume(cx, name, label, rows, || match l.step_logged() {
+            let (mut o, csv) = consume(cx, name, label, rows, || match l.step_logged() {
                 StepResult::Done => Next::Done,
                 StepResult::Row(row) => Next::Row(row),
                 StepResult::LastRow(row, e) => Next::Last(row, stop(e)),
                 StepResult::Failed(e) => Next::Failed(stop(e)),
             });
             o.tilt_guard_hits = l.tilt_guard_hits();
-            o
+            (o, csv)
         }
         Err(e) => consume(cx, name, label, 1, || {
             Next::Failed(Stopped::Fmu(e.to_string()))
         }),
     };
     outcome.loop_seconds = started.elapsed().as_secs_f64();
-    outcome
+    (outcome, csv)
 }
 
-/// Feed the rows of `next` to the metrics, the plot decimation and the CSV writer.
+/// Feed the rows of `next` to the metrics, the plot decimation and the CSV writer; the CSV is
+/// returned with its last rows handed over but not yet finished (unless it failed).
 fn consume(
     cx: Shared<'_>,
     name: &str,
     label: &str,
     expected_rows: u64,
     mut next: impl FnMut() -> Next,
-) -> Outcome {
+) -> (Outcome, Option<PendingCsv>) {
     let Shared {
         sc,
         out,
@@ -307,10 +322,11 @@ fn consume(
         }
     }
     progress.fetch_add(rows % PROGRESS_ROWS, Ordering::Relaxed);
-    if let Some(st) = stream {
-        csv_result = Some((path, st.finish()));
-    }
-    Outcome {
+    let pending = stream.map(|mut stream| {
+        stream.flush();
+        PendingCsv { path, stream }
+    });
+    let outcome = Outcome {
         name: name.to_string(),
         label: label.to_string(),
         rows,
@@ -321,7 +337,8 @@ fn consume(
         plot_rows: decimator.finish(),
         csv: csv_result,
         loop_seconds: 0.0,
-    }
+    };
+    (outcome, pending)
 }
 
 /// A file-safe name for `model` (letters, digits, `_`, `-`, `.`; others become `_`).
@@ -418,7 +435,7 @@ pub fn run_with(
     check_space(out, sc, runs.len(), opts)?;
     let started = Instant::now();
     let names = names(runs, fmus);
-    let outcomes: Vec<Outcome> = std::thread::scope(|scope| {
+    let done: Vec<(Outcome, Option<PendingCsv>)> = std::thread::scope(|scope| {
         let handles: Vec<_> = runs
             .iter()
             .zip(&names)
@@ -437,21 +454,13 @@ pub fn run_with(
             .map(|h| h.join().expect("a simulation thread panicked"))
             .collect()
     });
-    let loops_done = outcomes.iter().map(|o| o.loop_seconds).fold(0.0, f64::max);
-    let all_done = started.elapsed().as_secs_f64();
+    let (mut outcomes, pending): (Vec<Outcome>, Vec<Option<PendingCsv>>) = done.into_iter().unzip();
     let mut timings = Timings {
-        loops: loops_done,
-        csv_tail: (all_done - loops_done).max(0.0),
+        loops: started.elapsed().as_secs_f64(),
         ..Timings::default()
     };
-    tracing::info!(elapsed_ms = (all_done * 1e3) as u64, "simulated");
-    let mut failed: Vec<(PathBuf, String)> = outcomes
-        .iter()
-        .filter_map(|o| match &o.csv {
-            Some((p, Err(e))) => Some((p.clone(), e.to_string())),
-            _ => None,
-        })
-        .collect();
+    tracing::info!(elapsed_ms = (timings.loops * 1e3) as u64, "simulated");
+    let mut failed: Vec<(PathBuf, String)> = Vec::new();
 
     let t = Instant::now();
     let report = Report {
@@ -504,6 +513,19 @@ pub fn run_with(
         failed.extend(write_plots(out, sc, &outcomes));
     }
     timings.plots = t.elapsed().as_secs_f64();
+    // The CSV writers have been formatting the last rows meanwhile.
+    let t = Instant::now();
+    for (o, p) in outcomes.iter_mut().zip(pending) {
+        if let Some(PendingCsv { path, stream }) = p {
+            o.csv = Some((path, stream.finish()));
+        }
+    }
+    timings.csv_tail = t.elapsed().as_secs_f64();
+    let csv_failed = outcomes.iter().filter_map(|o| match &o.csv {
+        Some((p, Err(e))) => Some((p.clone(), e.to_string())),
+        _ => None,
+    });
+    failed.splice(0..0, csv_failed.collect::<Vec<_>>());
     Ok(Written {
         outcomes,
         table,

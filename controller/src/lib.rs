@@ -11,6 +11,7 @@
 
 pub mod closed_loop;
 pub mod contact_metrics;
+mod delay_fit;
 pub mod discretize;
 pub mod echo;
 pub mod gains;

@@ -8,14 +8,15 @@
 //! `controller/tests/metrics_stream.rs` checks this against the brute-force definitions on
 //! the paper and wall runs of every controller.
 //!
-//! The estimation delay (`best_delay`) is a bounded-lag least-squares fit: for each whole-sample
-//! lag τ ≤ `max_delay` it keeps the running sum of (est(t) − truth(t − τ))² over the late stable
-//! window, with the last `max_delay / h` truth values in a ring. Per row that is one pass over
-//! the lags with independent accumulators (which the compiler vectorises); the brute-force
-//! search it replaces summed every lag over the whole window afterwards, one dependent addition
-//! at a time, and needed the whole run in memory.
+//! The estimation delay (`best_delay`) is a bounded-lag least-squares fit
+//! ([`crate::delay_fit`]): for each whole-sample lag τ ≤ `max_delay` it keeps the running sum of
+//! (est(t) − truth(t − τ))² over the late stable window, with the last `max_delay / h` truth
+//! values; rows are added in batches, a block of lags at a time held in registers. The
+//! brute-force search it replaces summed every lag over the whole window afterwards, one
+//! dependent addition at a time, and needed the whole run in memory.
 
 use crate::contact_metrics::ContactMetrics;
+use crate::delay_fit::DelayFit;
 use crate::metrics::config::MetricsConfig;
 use crate::metrics::report::{
     Figure10, ForceMetrics, Metrics, ObserverMetrics, PerStage, SettleTimes,
@@ -135,78 +136,6 @@ impl FirstAfterLast {
 /// Whether `err` is outside `band` (NaN counts as outside).
 fn out_of_band(err: f64, band: f64) -> bool {
     err.is_nan() || err > band
-}
-
-/// The delay τ in [0, max] (whole samples) minimising Σ (est(t) − truth(t − τ))² over the
-/// window from `start` on, the lag limited to the rows before the window's first.
-#[derive(Debug, Clone)]
-struct DelayFit {
-    start: f64,
-    /// Lags searched at most (`round(max / h)`).
-    lags: usize,
-    /// The last `lags + 1` truth values, written twice (`ring[p]` and `ring[p + cap]`) so that
-    /// `ring[p..p + cap]` is always the history oldest first, as one slice.
-    ring: Vec<f64>,
-    pos: usize,
-    /// Rows seen so far.
-    rows: usize,
-    /// Set at the window's first row: lags actually searched (`lags` or fewer if the window
-    /// starts earlier in the run).
-    max_shift: Option<usize>,
-    /// `sse[j]` is the sum for the lag `cap − 1 − j` (reversed so that it runs along `ring`).
-    sse: Vec<f64>,
-}
-
-impl DelayFit {
-    fn new(start: f64, lags: usize) -> Self {
-        let cap = lags + 1;
-        Self {
-            start,
-            lags,
-            ring: vec![0.0; 2 * cap],
-            pos: 0,
-            rows: 0,
-            max_shift: None,
-            sse: vec![-0.0; cap],
-        }
-    }
-
-    #[inline]
-    fn push(&mut self, t: f64, est: f64, truth: f64) {
-        let cap = self.lags + 1;
-        self.ring[self.pos] = truth;
-        self.ring[self.pos + cap] = truth;
-        self.pos = if self.pos + 1 == cap { 0 } else { self.pos + 1 };
-        let index = self.rows;
-        self.rows += 1;
-        if t < self.start {
-            return;
-        }
-        let max_shift = *self.max_shift.get_or_insert(self.lags.min(index));
-        // History oldest first; its last element is truth at this row (lag 0).
-        let hist = &self.ring[self.pos..self.pos + cap];
-        let from = cap - 1 - max_shift;
-        for (s, &tr) in self.sse[from..].iter_mut().zip(&hist[from..]) {
-            let d = est - tr;
-            *s += d * d;
-        }
-    }
-
-    /// The fitted delay, s (0 if the window was never reached).
-    fn delay(&self, h: f64) -> f64 {
-        let Some(max_shift) = self.max_shift else {
-            return 0.0;
-        };
-        let cap = self.lags + 1;
-        let mut best = (f64::INFINITY, 0usize);
-        for shift in 0..=max_shift {
-            let sse = self.sse[cap - 1 - shift];
-            if sse < best.0 {
-                best = (sse, shift);
-            }
-        }
-        best.1 as f64 * h
-    }
 }
 
 /// The contact metrics' running parts ([`crate::contact_metrics::compute`]).
@@ -498,9 +427,7 @@ impl MetricsStream {
             pick(&s[0]).reached.then(|| s.map(|c| pick(&c).v))
         };
         let fitted = |f: &[DelayFit; 3]| {
-            f[0].max_shift
-                .is_some()
-                .then(|| std::array::from_fn(|i| f[i].delay(h)))
+            f[0].reached().then(|| std::array::from_fn(|i| f[i].delay(h)))
         };
         let observer = ObserverMetrics {
             max_error_d_stable: channels(&self.d_err, |s| s.stable),
@@ -538,18 +465,5 @@ mod tests {
         assert_eq!(run(&[false, false]), Some(0.0));
         assert_eq!(run(&[true, false, true, false, false]), Some(3.0));
         assert_eq!(run(&[false, true]), None);
-    }
-
-    #[test]
-    fn the_delay_fit_is_limited_to_the_rows_before_the_window() {
-        // The window starts at row 2: only lags 0..=2 exist; the truth is est shifted by 3,
-        // so the best available lag is the largest one.
-        let mut f = DelayFit::new(2.0, 10);
-        for k in 0..40 {
-            let t = k as f64;
-            f.push(t, t - 3.0, t);
-        }
-        assert_eq!(f.max_shift, Some(2));
-        assert_eq!(f.delay(1.0), 2.0);
     }
 }
