@@ -1079,10 +1079,14 @@ fn y_range_of(p: &Panel, xr: (f64, f64)) -> (f64, f64) {
                 .map(padded),
         );
     }
-    ys.sort_by(f64::total_cmp);
-    let q = |f: f64| ys[((ys.len() - 1) as f64 * f).round() as usize];
-    let (lo, hi) = (q(0.005), q(0.995));
-    let (min, max) = (ys[0], ys[ys.len() - 1]);
+    // The values at the two quantile ranks and the extremes, as a full sort would place them
+    // (selection instead of sorting: the same values, in linear time).
+    let rank = |f: f64| ((ys.len() - 1) as f64 * f).round() as usize;
+    let (r_lo, r_hi) = (rank(0.005), rank(0.995));
+    let min = ys.iter().copied().min_by(f64::total_cmp).expect("20 values or more");
+    let max = ys.iter().copied().max_by(f64::total_cmp).expect("20 values or more");
+    let (_, &mut hi, _) = ys.select_nth_unstable_by(r_hi, f64::total_cmp);
+    let (_, &mut lo, _) = ys[..=r_hi].select_nth_unstable_by(r_lo, f64::total_cmp);
     let core = (hi - lo).max(1e-9 * hi.abs().max(lo.abs()).max(1.0));
     let (mut a, mut b) = if max - min > SPIKE_STRETCH * core {
         (lo, hi)

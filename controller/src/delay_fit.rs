@@ -4,13 +4,14 @@
 //!
 //! Cost and layout. Per row in the window every lag's sum gets one term, so the work is
 //! rows × lags (≈ 29 000 × 501 per channel on the paper run). The rows are taken in batches of
-//! [`BATCH`]: for a block of [`BLOCK`] consecutive lags the sums stay in registers while the
-//! batch's rows are added one after another, each row reading the truth history as one
-//! contiguous slice (no branch, no store per row and lag; the compiler vectorises across the
-//! block). Each lag's sum still receives its terms one at a time in time order, starting from
-//! −0.0 like `Iterator::sum`, so every sum — and the fitted delay — is bit for bit the one a
-//! row-by-row pass or a whole-run sum per lag gives (tests below, and
-//! `controller/tests/metrics_stream.rs` against the brute-force search).
+//! [`BATCH`] and handed to `amsim_kernels::lagged_square_sums`: for a block of consecutive
+//! lags the sums stay in registers while the batch's rows are added one after another, each
+//! row reading the truth history as one contiguous slice (no branch, no store per row and lag;
+//! vectorised across the block, with the CPU's widest vector unit). Each lag's sum still
+//! receives its terms one at a time in time order, starting from −0.0 like `Iterator::sum`, so
+//! every sum — and the fitted delay — is bit for bit the one a row-by-row pass or a whole-run
+//! sum per lag gives (tests below, and `controller/tests/metrics_stream.rs` against the
+//! brute-force search).
 //!
 //! Memory is constant: the last `lags` truth values plus a batch, in a buffer of
 //! `lags + max(lags, BATCH)` values that is shifted (one copy of `lags` values) only when it
@@ -18,9 +19,6 @@
 
 /// Rows accumulated before the sums are updated.
 pub(crate) const BATCH: usize = 64;
-
-/// Lags whose sums are updated together (held in registers over a batch).
-const BLOCK: usize = 16;
 
 /// The delay fit of one channel (one estimate against its truth).
 #[derive(Debug, Clone)]
@@ -45,39 +43,6 @@ pub(crate) struct DelayFit {
     max_shift: Option<usize>,
     /// `sse[m]` is the sum for the lag `lags − m` (reversed so that it runs along `hist`).
     sse: Vec<f64>,
-}
-
-/// Add to every `sse[m]` the terms (est[j] − hist[m + j])², j in order.
-///
-/// `hist` must hold at least `sse.len() + est.len() − 1` values.
-#[inline]
-fn accumulate(sse: &mut [f64], hist: &[f64], est: &[f64]) {
-    let n = est.len();
-    if n == 0 {
-        return;
-    }
-    let mut blocks = sse.chunks_exact_mut(BLOCK);
-    let mut m0 = 0;
-    for sums in &mut blocks {
-        let mut acc: [f64; BLOCK] = sums.try_into().expect("a block");
-        let h = &hist[m0..m0 + n + BLOCK - 1];
-        for (j, &e) in est.iter().enumerate() {
-            let w: &[f64; BLOCK] = h[j..j + BLOCK].try_into().expect("a block");
-            for k in 0..BLOCK {
-                let d = e - w[k];
-                acc[k] += d * d;
-            }
-        }
-        sums.copy_from_slice(&acc);
-        m0 += BLOCK;
-    }
-    for (i, s) in blocks.into_remainder().iter_mut().enumerate() {
-        let h = &hist[m0 + i..m0 + i + n];
-        for (&e, &tr) in est.iter().zip(h) {
-            let d = e - tr;
-            *s += d * d;
-        }
-    }
 }
 
 impl DelayFit {
@@ -127,7 +92,7 @@ impl DelayFit {
     fn flush(&mut self) {
         if let Some(max_shift) = self.max_shift {
             let from = self.lags - max_shift;
-            accumulate(
+            amsim_kernels::lagged_square_sums(
                 &mut self.sse[from..],
                 &self.hist[self.head + from..],
                 &self.est[..self.pending],
@@ -158,7 +123,7 @@ impl DelayFit {
         let max_shift = self.max_shift?;
         let from = self.lags - max_shift;
         let mut sse = self.sse[from..].to_vec();
-        accumulate(
+        amsim_kernels::lagged_square_sums(
             &mut sse,
             &self.hist[self.head + from..],
             &self.est[..self.pending],
