@@ -138,9 +138,11 @@ fn main() {
     let quick = std::env::args().any(|a| a == "--quick");
     let reps = if quick { 3 } else { 9 };
     println!(
-        "whole_command: {} repetitions, interleaved; load average before: {}",
+        "whole_command: {} repetitions, interleaved; load average before: {}; delay-fit \
+         kernel: {}",
         reps,
-        load()
+        load(),
+        amsim_kernels::variant()
     );
     let rows = rows_of_paper_run();
     assert_eq!(rows.len(), 50_001);

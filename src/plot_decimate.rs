@@ -311,7 +311,8 @@ mod tests {
         // The paper run (buckets of 26 rows), and a long noisy run whose buckets span several
         // pieces, with repeated values (ties), force-mode switches and non-finite stretches.
         let sc = amsim_controller::Scenario::paper();
-        let mut cl = amsim_controller::ClosedLoop::new(&sc, amsim_controller::ControllerKind::Cngftsm);
+        let mut cl =
+            amsim_controller::ClosedLoop::new(&sc, amsim_controller::ControllerKind::Cngftsm);
         let mut paper = Vec::new();
         while let Some((r, _)) = cl.step_logged() {
             paper.push(r);

@@ -1083,8 +1083,16 @@ fn y_range_of(p: &Panel, xr: (f64, f64)) -> (f64, f64) {
     // (selection instead of sorting: the same values, in linear time).
     let rank = |f: f64| ((ys.len() - 1) as f64 * f).round() as usize;
     let (r_lo, r_hi) = (rank(0.005), rank(0.995));
-    let min = ys.iter().copied().min_by(f64::total_cmp).expect("20 values or more");
-    let max = ys.iter().copied().max_by(f64::total_cmp).expect("20 values or more");
+    let min = ys
+        .iter()
+        .copied()
+        .min_by(f64::total_cmp)
+        .expect("20 values or more");
+    let max = ys
+        .iter()
+        .copied()
+        .max_by(f64::total_cmp)
+        .expect("20 values or more");
     let (_, &mut hi, _) = ys.select_nth_unstable_by(r_hi, f64::total_cmp);
     let (_, &mut lo, _) = ys[..=r_hi].select_nth_unstable_by(r_lo, f64::total_cmp);
     let core = (hi - lo).max(1e-9 * hi.abs().max(lo.abs()).max(1.0));

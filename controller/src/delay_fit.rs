@@ -106,8 +106,7 @@ impl DelayFit {
         self.head += self.pending;
         self.pending = 0;
         if self.head + self.lags + BATCH > self.hist.len() {
-            self.hist
-                .copy_within(self.head..self.head + self.lags, 0);
+            self.hist.copy_within(self.head..self.head + self.lags, 0);
             self.head = 0;
         }
     }

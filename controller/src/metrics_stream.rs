@@ -264,7 +264,8 @@ impl Stages {
 /// ([`Self::finish`]). Equal bit for bit to [`crate::metrics::compute`] over the same rows.
 ///
 /// The stable windows end at the run's end (last row + h), which every row is before; memory
-/// is constant: two rings of `max_delay / h + 1` values for each of the six delay fits.
+/// is constant: for each of the six delay fits, `max_delay / h + 1` sums and a truth history
+/// of twice that (at least `max_delay / h` + 64 values).
 #[derive(Debug, Clone)]
 pub struct MetricsStream {
     cfg: MetricsConfig,
@@ -290,7 +291,7 @@ impl MetricsStream {
     /// `ref_pos` = (x_d, y_d, z_d).
     pub fn new(cfg: &MetricsConfig, ref_pos: [f64; 3], h: f64) -> Self {
         // A lag count that fits in memory whatever the (validated, finite) settings: at most
-        // the whole run would be searched anyway, and 10⁶ lags is 16 MB per channel.
+        // the whole run would be searched anyway, and 10⁶ lags is 24 MB per channel.
         let lags_f = (cfg.max_delay / h).round();
         let lags = if lags_f.is_finite() && lags_f > 0.0 {
             lags_f.min(1e6) as usize
@@ -427,7 +428,8 @@ impl MetricsStream {
             pick(&s[0]).reached.then(|| s.map(|c| pick(&c).v))
         };
         let fitted = |f: &[DelayFit; 3]| {
-            f[0].reached().then(|| std::array::from_fn(|i| f[i].delay(h)))
+            f[0].reached()
+                .then(|| std::array::from_fn(|i| f[i].delay(h)))
         };
         let observer = ObserverMetrics {
             max_error_d_stable: channels(&self.d_err, |s| s.stable),

@@ -192,15 +192,25 @@ mod tests {
         ] {
             let truth = values(lags + rows, 3 + lags as u64, special);
             let est = values(rows, 5 + rows as u64, special);
-            let start = values(lags, 7, false).iter().map(|v| v.abs()).collect::<Vec<_>>();
+            let start = values(lags, 7, false)
+                .iter()
+                .map(|v| v.abs())
+                .collect::<Vec<_>>();
             let mut want = start.clone();
             direct(&mut want, &truth, &est);
             let mut got = start.clone();
             lagged_square_sums(&mut got, &truth, &est);
-            assert!(same_bits(&got, &want), "{} at {lags} lags, {rows} rows", variant());
+            assert!(
+                same_bits(&got, &want),
+                "{} at {lags} lags, {rows} rows",
+                variant()
+            );
             let mut portable = start.clone();
             lagged_square_sums_portable(&mut portable, &truth, &est);
-            assert!(same_bits(&portable, &want), "portable at {lags} lags, {rows} rows");
+            assert!(
+                same_bits(&portable, &want),
+                "portable at {lags} lags, {rows} rows"
+            );
             #[cfg(target_arch = "x86_64")]
             for (name, detected, f) in [
                 (
@@ -208,7 +218,11 @@ mod tests {
                     std::arch::is_x86_feature_detected!("avx"),
                     x86::avx as unsafe fn(&mut [f64], &[f64], &[f64]),
                 ),
-                ("avx512f", std::arch::is_x86_feature_detected!("avx512f"), x86::avx512),
+                (
+                    "avx512f",
+                    std::arch::is_x86_feature_detected!("avx512f"),
+                    x86::avx512,
+                ),
             ] {
                 if detected {
                     let mut v = start.clone();
