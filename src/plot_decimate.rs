@@ -66,13 +66,13 @@ pub struct Decimator {
     kept: Vec<Sample>,
 }
 
-/// Whether `t` and every plotted value of `s` are finite (x − x is 0 for a finite x and NaN
-/// otherwise, so the sum is 0 exactly when all are finite; no branch per value).
+/// Whether `t` and every plotted value of `s` are finite (x · 0 is ±0 for a finite x and NaN
+/// for an infinite or NaN one, so the sum is 0 exactly when all are finite; no branch per
+/// value).
 fn all_finite(s: &Sample) -> bool {
-    let mut z = s.t - s.t;
+    let mut z = s.t * 0.0;
     for f in PLOTTED {
-        let v = f(s);
-        z += v - v;
+        z += f(s) * 0.0;
     }
     z == 0.0
 }
