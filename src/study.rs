@@ -5,7 +5,9 @@
 //! the CSV writer ([`crate::csv::CsvStream`], formatting on a further thread through a bounded
 //! channel), to the metrics ([`MetricsStream`]) and to the plot decimation
 //! ([`crate::plot_decimate::Decimator`]). Nothing holds the whole run: memory is a few chunks of
-//! rows, the metrics' lag rings and the decimated plot rows, whatever the duration.
+//! rows, the metrics' lag histories and the decimated plot rows, whatever the duration. When a
+//! loop ends, its last rows go to the CSV writer at once and the writers are joined only after
+//! the reports and plots, so that formatting the CSVs' tails overlaps drawing the plots.
 //!
 //! Every file is written atomically ([`crate::atomic`]) into an `--out` locked for this
 //! process ([`crate::atomic::OutLock`]); a file that could not be written is named in
