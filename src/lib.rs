@@ -17,6 +17,7 @@ pub mod law_arg;
 pub mod plot_decimate;
 pub mod plots;
 pub mod plots_bench;
+pub mod png_file;
 pub mod progress;
 pub mod scenario_source;
 pub mod study;
