@@ -28,7 +28,7 @@ pub struct FmuArgs {
     #[arg(long = "map", value_name = "FMU_NAME=COLUMN")]
     pub maps: Vec<String>,
     /// Set an FMU parameter (or hold an input) before initialisation (repeatable), e.g.
-    /// --fmu-param controller=cnsm; with both FMUs, prefix `controller:` or `plant:`.
+    /// --fmu-param external_references=true; with both FMUs, prefix `controller:` or `plant:`.
     #[arg(long = "fmu-param", value_name = "NAME=VALUE")]
     pub params: Vec<String>,
 }

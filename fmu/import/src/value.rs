@@ -70,8 +70,8 @@ mod tests {
         );
         assert_eq!(Value::parse(VarType::Boolean, "yes"), None);
         assert_eq!(
-            Value::parse(VarType::String, "\"cnsm\""),
-            Some(Value::String("cnsm".into()))
+            Value::parse(VarType::String, "\"a b\""),
+            Some(Value::String("a b".into()))
         );
     }
 }
