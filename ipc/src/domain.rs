@@ -89,6 +89,33 @@ impl Drop for DomainClaim {
     }
 }
 
+/// Create `path` (mode 0600) holding `text`, failing with `AlreadyExists` if it exists. The
+/// file appears complete or not at all (written to a temporary, then hard-linked into place):
+/// another run's stale-domain sweep that read an owner file between its creation and its
+/// write took the live claim for a torn one and removed it, so the owner left its info file
+/// behind (`ipc_open` `a_python_controller_flies_the_paper_scenario_in_lockstep`, seen once).
+fn create_complete(path: &Path, text: &str) -> std::io::Result<()> {
+    use std::io::Write;
+    use std::os::unix::fs::OpenOptionsExt;
+    static N: AtomicU64 = AtomicU64::new(0);
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(format!(
+        ".{}-{}.tmp",
+        std::process::id(),
+        N.fetch_add(1, Ordering::Relaxed)
+    ));
+    let tmp = PathBuf::from(tmp);
+    let written = std::fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .mode(0o600)
+        .open(&tmp)
+        .and_then(|mut f| f.write_all(text.as_bytes()))
+        .and_then(|()| std::fs::hard_link(&tmp, path));
+    let _ = std::fs::remove_file(&tmp);
+    written
+}
+
 /// The pid and output directory in an owner file.
 fn read_owner(path: &Path) -> Option<(u32, String)> {
     let text = std::fs::read_to_string(path).ok()?;
@@ -156,17 +183,11 @@ impl Domain {
         let dir = roots_dir();
         create_private_dir(&dir)?;
         for _ in 0..3 {
-            use std::io::Write;
-            use std::os::unix::fs::OpenOptionsExt;
-            match std::fs::OpenOptions::new()
-                .write(true)
-                .create_new(true)
-                .mode(0o600)
-                .open(&path)
-            {
-                Ok(mut f) => {
-                    writeln!(f, "{}\n{}", std::process::id(), out_dir.display())
-                        .map_err(|e| IpcError::io(format!("writing {}", path.display()), e))?;
+            match create_complete(
+                &path,
+                &format!("{}\n{}\n", std::process::id(), out_dir.display()),
+            ) {
+                Ok(()) => {
                     let info = self.info_file().unwrap_or_default();
                     let _ = std::fs::remove_file(&info); // a dead owner's
                     return Ok(Some(DomainClaim { path, info }));
@@ -496,5 +517,57 @@ mod tests {
         assert!(!shm.exists(), "the dead owner's file was removed");
         drop(claim);
         assert!(!path.exists());
+    }
+
+    /// Regression: another run's stale-domain sweep read a live claim's owner file between its
+    /// creation and its write, took it for torn and removed it; the owner then left its info
+    /// file behind. An owner file that exists must always name its owner.
+    #[test]
+    fn an_owner_file_is_never_seen_torn_while_it_is_claimed() {
+        let name = format!("torntest{}", std::process::id());
+        let d = Domain::named(&name).unwrap();
+        let path = d.owner_file().unwrap();
+        let done = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+        let reader = {
+            let (path, done) = (path.clone(), done.clone());
+            std::thread::spawn(move || {
+                let (mut seen, mut torn) = (0u64, 0u64);
+                while !done.load(Ordering::Relaxed) {
+                    // Opened once: what the handle reads is that one file, even if it is
+                    // removed and claimed anew meanwhile.
+                    if let Ok(mut f) = std::fs::File::open(&path) {
+                        use std::io::Read;
+                        seen += 1;
+                        let mut text = String::new();
+                        let pid = f.read_to_string(&mut text).ok().and_then(|_| {
+                            text.lines()
+                                .next()
+                                .and_then(|l| l.trim().parse::<u32>().ok())
+                        });
+                        if pid != Some(std::process::id()) {
+                            torn += 1;
+                        }
+                    }
+                }
+                (seen, torn)
+            })
+        };
+        for _ in 0..2000 {
+            drop(d.claim(Path::new("/some/out")).unwrap().unwrap());
+        }
+        done.store(true, Ordering::Relaxed);
+        let (seen, torn) = reader.join().unwrap();
+        assert_eq!(
+            torn, 0,
+            "{torn} of {seen} reads found an owner file without its owner"
+        );
+        assert!(!path.exists());
+        let left: Vec<_> = std::fs::read_dir(roots_dir())
+            .unwrap()
+            .flatten()
+            .filter(|e| e.file_name().to_string_lossy().contains(&name))
+            .map(|e| e.path())
+            .collect();
+        assert!(left.is_empty(), "left behind: {left:?}");
     }
 }
