@@ -62,7 +62,7 @@ impl AtomicFile {
         let w = self.file.take().expect("committed once");
         let file = w.into_inner().map_err(io::IntoInnerError::into_error)?;
         drop(file);
-        std::fs::rename(&self.tmp, &self.dest)
+        replace(&self.tmp, &self.dest)
         // On an error `self` drops here and removes the temporary.
     }
 }
@@ -102,11 +102,48 @@ pub fn write_via<E: From<io::Error>>(
     draw: impl FnOnce(&Path) -> Result<(), E>,
 ) -> Result<(), E> {
     let tmp = temp_name(dest);
-    let done = draw(&tmp).and_then(|()| Ok(std::fs::rename(&tmp, dest)?));
+    let done = draw(&tmp).and_then(|()| Ok(replace(&tmp, dest)?));
     if done.is_err() {
         let _ = std::fs::remove_file(&tmp);
     }
     done
+}
+
+/// Move the complete temporary `tmp` to `dest`, atomically: a reader sees the old file or the
+/// new one under `dest`, never neither.
+///
+/// On Linux an existing regular file is swapped out (`renameat2(RENAME_EXCHANGE)`) and then
+/// removed, instead of renamed over: ext4 starts writing back a file renamed over another one
+/// (its `auto_da_alloc`, for programs that do not `fsync`) on the renaming thread. For the 40 MB
+/// CSV of `amsim simulate` that cost 13–18 ms against 6–7 ms for the swap and the removal of
+/// the old file (docs/performance.md). Neither way is durable against a power cut: amsim does
+/// not `fsync` its outputs. Where the swap is not possible (no file there yet, a directory,
+/// another system or file system) this is `std::fs::rename`.
+pub fn replace(tmp: &Path, dest: &Path) -> io::Result<()> {
+    #[cfg(target_os = "linux")]
+    {
+        let is_file = std::fs::symlink_metadata(dest).is_ok_and(|m| m.file_type().is_file());
+        if is_file {
+            use rustix::fs::{renameat_with, RenameFlags, CWD};
+            match renameat_with(CWD, tmp, CWD, dest, RenameFlags::EXCHANGE) {
+                // `tmp` now names the old file; the new one is in place whatever happens to it
+                // (the caller's temporary clean-up tries again).
+                Ok(()) => {
+                    if let Err(e) = std::fs::remove_file(tmp) {
+                        tracing::warn!(old = %tmp.display(), error = %e, "cannot remove a replaced file");
+                    }
+                    return Ok(());
+                }
+                // Gone meanwhile, or a file system without the swap: rename.
+                Err(rustix::io::Errno::NOENT)
+                | Err(rustix::io::Errno::INVAL)
+                | Err(rustix::io::Errno::NOSYS)
+                | Err(rustix::io::Errno::OPNOTSUPP) => {}
+                Err(e) => return Err(e.into()),
+            }
+        }
+    }
+    std::fs::rename(tmp, dest)
 }
 
 /// The pid in a temporary's name `.STEM.tmp-PID.EXT` (or `.STEM.tmp-PID`), if it is one.

@@ -40,7 +40,8 @@ use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::path::{Path, PathBuf};
-use std::sync::OnceLock;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Mutex, OnceLock};
 
 /// One run to plot: a legend label and its logged rows.
 #[derive(Debug, Clone, Copy)]
@@ -103,53 +104,89 @@ pub fn write_all(
         .collect()
 }
 
-/// Write every plot of `runs` into the existing `dir`, in parallel (one thread per figure);
-/// each file with its outcome (a failed one leaves nothing under its name).
+/// Write every plot of `runs` into the existing `dir`, in parallel (one thread per core, each
+/// drawing figure after figure into one bitmap); each file with its outcome (a failed one
+/// leaves nothing under its name).
+///
+/// One bitmap per thread instead of one per figure: each is 4.8 MB of fresh pages, and the
+/// page faults of eight of them were ≈ 19 % of the CPU of `amsim simulate --no-csv`
+/// (docs/performance.md).
 pub fn write_each(
     dir: &Path,
     runs: &[Run<'_>],
     reference: [f64; 3],
 ) -> Vec<(PathBuf, Result<PathBuf, PlotError>)> {
-    let figures = figures(runs, reference);
+    let threads = std::thread::available_parallelism()
+        .map_or(1, usize::from)
+        .min(FIGURES.len())
+        .max(1);
+    let next = AtomicUsize::new(0);
+    type Done = Option<(PathBuf, Result<PathBuf, PlotError>)>;
+    let done: Vec<Mutex<Done>> = FIGURES.iter().map(|_| Mutex::new(None)).collect();
     std::thread::scope(|scope| {
-        let handles: Vec<_> = figures
-            .iter()
-            .map(|fig| scope.spawn(move || render(dir, fig)))
-            .collect();
-        handles
-            .into_iter()
-            .zip(&figures)
-            .map(|(h, fig)| {
-                let path = dir.join(fig.file);
-                let r = h.join().unwrap_or_else(|_| {
-                    Err(PlotError::Draw {
-                        path: path.clone(),
-                        message: "the drawing thread panicked".into(),
-                    })
-                });
-                (path, r)
-            })
-            .collect()
-    })
+        for _ in 0..threads {
+            scope.spawn(|| {
+                let mut rgb = Vec::new();
+                loop {
+                    let i = next.fetch_add(1, Ordering::Relaxed);
+                    let Some(build) = FIGURES.get(i) else {
+                        break;
+                    };
+                    // Each figure is described and drawn on the thread that draws it; one
+                    // whose description or drawing panics fails alone.
+                    let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                        build(runs, reference).map(|fig| {
+                            let path = dir.join(fig.file);
+                            (path, render(dir, &fig, &mut rgb))
+                        })
+                    }))
+                    .unwrap_or_else(|_| {
+                        rgb = Vec::new();
+                        Some((
+                            dir.to_path_buf(),
+                            Err(PlotError::Draw {
+                                path: dir.to_path_buf(),
+                                message: format!(
+                                    "figure {} of {}: drawing panicked",
+                                    i + 1,
+                                    FIGURES.len()
+                                ),
+                            }),
+                        ))
+                    });
+                    *done[i].lock().unwrap_or_else(|p| p.into_inner()) = r;
+                }
+            });
+        }
+    });
+    done.into_iter()
+        .filter_map(|r| r.into_inner().unwrap_or_else(|p| p.into_inner()))
+        .collect()
 }
 
 // ---------------------------------------------------------------------------------------------
 // Figure descriptions
 
-/// Every figure [`write_all`] writes.
+/// Describes one figure of the runs (with the reference set-point), or none if it does not
+/// apply (the contact-force figure without a wall).
+type Describe = fn(&[Run<'_>], [f64; 3]) -> Option<Figure>;
+
+/// Every figure [`write_all`] writes, in order.
+const FIGURES: [Describe; 8] = [
+    |r, p| Some(positions(r, p)),
+    |r, p| Some(positions_zoom(r, p)),
+    |r, p| Some(yz_plane(r, p)),
+    |r, _| Some(attitudes(r)),
+    |r, _| Some(force(r)),
+    |r, _| Some(force_zoom(r)),
+    |r, _| Some(disturbance(r)),
+    |r, _| contact_force(r),
+];
+
+/// Every figure [`write_all`] writes, described.
+#[cfg(test)]
 fn figures(runs: &[Run<'_>], reference: [f64; 3]) -> Vec<Figure> {
-    vec![
-        positions(runs, reference),
-        positions_zoom(runs, reference),
-        yz_plane(runs, reference),
-        attitudes(runs),
-        force(runs),
-        force_zoom(runs),
-        disturbance(runs),
-    ]
-    .into_iter()
-    .chain(contact_force(runs))
-    .collect()
+    FIGURES.iter().filter_map(|f| f(runs, reference)).collect()
 }
 
 /// A polyline in data coordinates.
@@ -986,14 +1023,15 @@ pub(crate) fn ensure_font() -> bool {
     })
 }
 
-fn render(dir: &Path, fig: &Figure) -> Result<PathBuf, PlotError> {
+/// Draw `fig` into `rgb` (resized as needed) and write it into `dir`.
+fn render(dir: &Path, fig: &Figure, rgb: &mut Vec<u8>) -> Result<PathBuf, PlotError> {
     let path = dir.join(fig.file);
     if !ensure_font() {
         return Err(PlotError::Font { path });
     }
     // Drawn under a temporary name and renamed when complete: a failure (a full disk) leaves
     // no partial PNG under the final name.
-    if let Err(e) = crate::atomic::write_via(&path, |tmp| draw_figure(tmp, fig)) {
+    if let Err(e) = crate::atomic::write_via(&path, |tmp| draw_figure(tmp, fig, rgb)) {
         return Err(PlotError::Draw {
             path,
             message: e.to_string(),
@@ -1002,14 +1040,16 @@ fn render(dir: &Path, fig: &Figure) -> Result<PathBuf, PlotError> {
     Ok(path)
 }
 
-fn draw_figure(path: &Path, fig: &Figure) -> DrawResult {
-    let mut rgb = vec![0u8; WIDTH as usize * HEIGHT as usize * 3];
+fn draw_figure(path: &Path, fig: &Figure, rgb: &mut Vec<u8>) -> DrawResult {
+    // `draw_on` paints every pixel (its first step fills the area white): the previous
+    // figure's pixels need no clearing.
+    rgb.resize(WIDTH as usize * HEIGHT as usize * 3, 0);
     {
-        let root = BitMapBackend::with_buffer(&mut rgb, (WIDTH, HEIGHT)).into_drawing_area();
+        let root = BitMapBackend::with_buffer(rgb, (WIDTH, HEIGHT)).into_drawing_area();
         draw_on(&root, fig)?;
         root.present()?;
     }
-    crate::png_file::write(path, &rgb, (WIDTH, HEIGHT))?;
+    crate::png_file::write(path, rgb, (WIDTH, HEIGHT))?;
     Ok(())
 }
 

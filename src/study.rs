@@ -188,6 +188,16 @@ struct Shared<'a> {
     opts: &'a Options,
     /// Rows produced so far by all runs (for a progress bar).
     progress: &'a AtomicU64,
+    /// Formatter threads per CSV ([`csv_formatters`]).
+    formatters: usize,
+}
+
+/// Formatter threads per CSV when `runs` loops run at once: the cores left to each run, so
+/// one run on two cores formats on two threads beside its loop (the formatting is the longest
+/// piece; docs/performance.md) and five runs on two cores keep one each.
+pub fn csv_formatters(runs: usize) -> usize {
+    let cores = std::thread::available_parallelism().map_or(1, usize::from);
+    (cores / runs.max(1)).clamp(1, crate::csv::MAX_FORMATTERS)
 }
 
 /// A CSV still being written when its run's loop has finished.
@@ -267,6 +277,7 @@ fn consume(
         out,
         opts,
         progress,
+        formatters,
     } = cx;
     let s = &sc.scenario;
     // The set-point at t = 0 (the paper's constant one; a phased reference's first phase).
@@ -276,7 +287,7 @@ fn consume(
     let path = out.join(format!("{name}.csv"));
     let (mut stream, mut csv_result, every) = match opts.csv {
         CsvRows::None => (None, None, 0),
-        CsvRows::Every(n) => match CsvStream::create(&path) {
+        CsvRows::Every(n) => match CsvStream::create_parallel(&path, formatters) {
             Ok(st) => (Some(st), None, n.max(1)),
             Err(e) => (None, Some((path.clone(), Err(e))), 0),
         },
@@ -325,7 +336,7 @@ fn consume(
     }
     progress.fetch_add(rows % PROGRESS_ROWS, Ordering::Relaxed);
     let pending = stream.map(|mut stream| {
-        stream.flush();
+        stream.close();
         PendingCsv { path, stream }
     });
     let outcome = Outcome {
@@ -437,6 +448,7 @@ pub fn run_with(
     check_space(out, sc, runs.len(), opts)?;
     let started = Instant::now();
     let names = names(runs, fmus);
+    let formatters = csv_formatters(runs.len());
     let done: Vec<(Outcome, Option<PendingCsv>)> = std::thread::scope(|scope| {
         let handles: Vec<_> = runs
             .iter()
@@ -447,6 +459,7 @@ pub fn run_with(
                     out,
                     opts,
                     progress,
+                    formatters,
                 };
                 scope.spawn(move || run_one(cx, run, name, label, fmus))
             })
