@@ -663,8 +663,9 @@ mod tests {
         // Rows that differ (so a chunk out of order shows), over many chunks and a part chunk.
         let rows: Vec<Sample> = (0..CHUNK * 9 + 77)
             .map(|k| {
-                let v: [f64; NUM_COLUMNS] =
-                    std::array::from_fn(|i| (k as f64 * 0.001).sin() * (i as f64 + 1.0));
+                let v: [f64; NUM_COLUMNS] = std::array::from_fn(|i| {
+                    amsim_plant::maths::sin(k as f64 * 0.001) * (i as f64 + 1.0)
+                });
                 Sample::from_values(&v)
             })
             .collect();
