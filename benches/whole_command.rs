@@ -76,10 +76,18 @@ fn format_ryu(rows: &[Sample], out: &mut Vec<u8>) {
     }
 }
 
+/// As the CSV stream's formatters do: a chunk of rows into a buffer with room to spare, then
+/// its bytes handed on (here appended to `out`).
 fn format_zmij(rows: &[Sample], out: &mut Vec<u8>) {
+    const CHUNK: usize = 2048;
     let mut f = amsim::csv::RowFormatter::new();
-    for r in rows {
-        f.push_row(out, r);
+    let mut buf = vec![0u8; CHUNK * amsim::csv::MAX_ROW_BYTES + 32];
+    for chunk in rows.chunks(CHUNK) {
+        let mut len = 0;
+        for r in chunk {
+            len += f.format_row(&mut buf[len..], r);
+        }
+        out.extend_from_slice(&buf[..len]);
     }
 }
 
