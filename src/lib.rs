@@ -6,6 +6,7 @@
 pub mod atomic;
 pub mod bench_cli;
 pub mod csv;
+pub mod csv_stream;
 pub mod fmu_cli;
 pub mod fmu_loop;
 pub mod ipc_cli;

@@ -62,9 +62,7 @@ const LANES: usize = 32;
 #[inline(always)]
 fn same_35(p: &[u8], q: &[u8]) -> bool {
     const _: () = assert!(LANES + BPP == 35);
-    let w = |s: &[u8], at: usize| {
-        u128::from_ne_bytes(s[at..at + 16].try_into().expect("16 bytes"))
-    };
+    let w = |s: &[u8], at: usize| u128::from_ne_bytes(s[at..at + 16].try_into().expect("16 bytes"));
     (w(p, 0) == w(q, 0)) & (w(p, 16) == w(q, 16)) & (w(p, 19) == w(q, 19))
 }
 
@@ -198,7 +196,12 @@ mod tests {
         }
         let mut bytes = Vec::new();
         encode(&mut bytes, &rgb, (w, h)).expect("encoded");
-        assert!(bytes.len() < rgb.len(), "{} bytes for {}", bytes.len(), rgb.len());
+        assert!(
+            bytes.len() < rgb.len(),
+            "{} bytes for {}",
+            bytes.len(),
+            rgb.len()
+        );
         assert_eq!(decode(bytes), (w, h, rgb));
     }
 
