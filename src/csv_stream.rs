@@ -243,11 +243,27 @@ fn format_chunks<S: Sink>(
     back_tx: &mpsc::Sender<Vec<Sample>>,
     turns: &Turns<S>,
 ) {
+    let _leaving = Leaving(turns);
     write_chunks(rx, back_tx, turns);
-    let mut st = turns.lock();
-    st.live -= 1;
-    if st.live == 0 {
-        turns.commit_if_closed(&mut st);
+}
+
+/// A formatter's exit, also when it panics: counted, the others woken (a panic is an error,
+/// so that one waiting for the panicked one's turn stops instead of waiting for ever), and
+/// the last one out commits a closed stream.
+struct Leaving<'a, S: Sink>(&'a Turns<S>);
+
+impl<S: Sink> Drop for Leaving<'_, S> {
+    fn drop(&mut self) {
+        let mut st = self.0.lock();
+        if std::thread::panicking() && st.error.is_none() {
+            st.error = Some(io::Error::other("a CSV formatter thread panicked"));
+        }
+        st.live -= 1;
+        if st.live == 0 {
+            self.0.commit_if_closed(&mut st);
+        }
+        drop(st);
+        self.0.turn.notify_all();
     }
 }
 
@@ -458,6 +474,43 @@ mod tests {
         assert_eq!(n, sink.0.lock().unwrap().0.len() as u64);
         let rows = (n as usize - header().len()) / b"0,".len() / NUM_COLUMNS;
         assert_eq!(rows, CHUNK * 3 + 1);
+    }
+
+    /// A sink whose second write panics.
+    struct Panics(usize);
+    impl Write for Panics {
+        fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+            self.0 += 1;
+            assert!(self.0 < 2, "a sink that panics");
+            Ok(buf.len())
+        }
+        fn flush(&mut self) -> io::Result<()> {
+            Ok(())
+        }
+    }
+    impl Sink for Panics {
+        fn commit(self) -> io::Result<()> {
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn a_formatter_that_panics_fails_the_stream_and_the_others_stop() {
+        // Two formatters: the one waiting for the panicked one's turn must not wait for ever.
+        let mut s = CsvStream::create_with(Path::new("x.csv"), Panics(0), 2).unwrap();
+        let mut refused = false;
+        for _ in 0..CHUNK * 50 {
+            if !s.push(&Sample::default()) {
+                refused = true;
+                break;
+            }
+        }
+        assert!(
+            refused,
+            "the stream kept taking rows after its formatters stopped"
+        );
+        let e = s.finish().unwrap_err();
+        assert!(e.to_string().contains("panicked"), "{e}");
     }
 
     #[test]
