@@ -125,21 +125,15 @@ pub fn replace(tmp: &Path, dest: &Path) -> io::Result<()> {
         let is_file = std::fs::symlink_metadata(dest).is_ok_and(|m| m.file_type().is_file());
         if is_file {
             use rustix::fs::{renameat_with, RenameFlags, CWD};
-            match renameat_with(CWD, tmp, CWD, dest, RenameFlags::EXCHANGE) {
-                // `tmp` now names the old file; the new one is in place whatever happens to it
-                // (the caller's temporary clean-up tries again).
-                Ok(()) => {
-                    if let Err(e) = std::fs::remove_file(tmp) {
-                        tracing::warn!(old = %tmp.display(), error = %e, "cannot remove a replaced file");
-                    }
-                    return Ok(());
+            // The swap is all or nothing: if it fails (a file system without it, the file
+            // gone meanwhile), nothing changed and the rename below does the work or reports.
+            if renameat_with(CWD, tmp, CWD, dest, RenameFlags::EXCHANGE).is_ok() {
+                // `tmp` now names the old file; the new one is in place whatever happens to
+                // it (the caller's temporary clean-up tries again).
+                if let Err(e) = std::fs::remove_file(tmp) {
+                    tracing::warn!(old = %tmp.display(), error = %e, "cannot remove a replaced file");
                 }
-                // Gone meanwhile, or a file system without the swap: rename.
-                Err(rustix::io::Errno::NOENT)
-                | Err(rustix::io::Errno::INVAL)
-                | Err(rustix::io::Errno::NOSYS)
-                | Err(rustix::io::Errno::OPNOTSUPP) => {}
-                Err(e) => return Err(e.into()),
+                return Ok(());
             }
         }
     }
@@ -401,6 +395,46 @@ mod tests {
         f.commit().unwrap();
         assert_eq!(std::fs::read(&dest).unwrap(), b"new");
         assert_eq!(names(&dir), ["a.csv"]);
+        std::fs::remove_dir_all(dir).unwrap();
+    }
+
+    #[test]
+    fn replace_moves_the_temporary_over_a_file_a_symlink_or_nothing() {
+        use std::io::Read;
+        use std::os::unix::fs::MetadataExt;
+        let dir = temp_dir("replace");
+        let (tmp, dest) = (dir.join(".d.tmp-1.csv"), dir.join("d.csv"));
+        // Over an existing file that a reader holds open: the reader keeps the old bytes, the
+        // name gets the temporary's inode, nothing else is left.
+        std::fs::write(&dest, b"old").unwrap();
+        let mut reader = File::open(&dest).unwrap();
+        std::fs::write(&tmp, b"new").unwrap();
+        let inode = std::fs::metadata(&tmp).unwrap().ino();
+        replace(&tmp, &dest).unwrap();
+        assert_eq!(std::fs::read(&dest).unwrap(), b"new");
+        assert_eq!(std::fs::metadata(&dest).unwrap().ino(), inode);
+        let mut old = String::new();
+        reader.read_to_string(&mut old).unwrap();
+        assert_eq!(old, "old");
+        assert_eq!(names(&dir), ["d.csv"]);
+        // Over nothing.
+        std::fs::remove_file(&dest).unwrap();
+        std::fs::write(&tmp, b"first").unwrap();
+        replace(&tmp, &dest).unwrap();
+        assert_eq!(std::fs::read(&dest).unwrap(), b"first");
+        // Over a symlink: the link is replaced, its target untouched (as a rename does).
+        std::fs::remove_file(&dest).unwrap();
+        std::fs::write(dir.join("target"), b"target").unwrap();
+        std::os::unix::fs::symlink(dir.join("target"), &dest).unwrap();
+        std::fs::write(&tmp, b"file").unwrap();
+        replace(&tmp, &dest).unwrap();
+        assert!(std::fs::symlink_metadata(&dest)
+            .unwrap()
+            .file_type()
+            .is_file());
+        assert_eq!(std::fs::read(&dest).unwrap(), b"file");
+        assert_eq!(std::fs::read(dir.join("target")).unwrap(), b"target");
+        assert_eq!(names(&dir), ["d.csv", "target"]);
         std::fs::remove_dir_all(dir).unwrap();
     }
 
