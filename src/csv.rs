@@ -4,7 +4,7 @@
 //! One writer for every runtime (`amsim simulate`/`compare`, `amsim run` and its recovery of a
 //! killed run's plant log): [`RowFormatter`] formats with `zmij` (shortest round trip, measured
 //! against `ryu` and `std` in `benches/whole_command.rs`, docs/performance.md), and
-//! [`CsvStream`] (`src/csv_stream.rs`) formats on its own threads while the loop runs, into an
+//! [`crate::csv_stream::CsvStream`] formats on its own threads while the loop runs, into an
 //! [`crate::atomic::AtomicFile`].
 //!
 //! Spelling (docs/performance.md#csv): `zmij`'s shortest digits, with a trailing `.0` dropped so
@@ -146,8 +146,6 @@ pub fn write_rows<W: Write>(mut w: W, rows: &[Sample]) -> io::Result<()> {
     }
     w.flush()
 }
-
-pub use crate::csv_stream::{CsvStream, Sink, MAX_FORMATTERS};
 
 /// Write `rows` to the file `path` atomically (complete under its name, or not at all).
 pub fn write_file(path: &Path, rows: &[Sample]) -> io::Result<()> {

@@ -1,7 +1,7 @@
 //! The CSV of a run written while the run goes on ([`CsvStream`]): rows pushed one at a time
 //! are formatted by [`crate::csv::RowFormatter`] on formatter threads and written in order
 //! into a [`Sink`] (an [`AtomicFile`] for `amsim simulate`/`compare`), which is committed once
-//! every row is written. Re-exported from [`crate::csv`].
+//! every row is written.
 
 use crate::atomic::AtomicFile;
 use crate::csv::{header, RowFormatter, MAX_ROW_BYTES, SLOT};

@@ -2,7 +2,7 @@
 //! controller, `metrics.json`, `scenario.toml`, plots), streamed.
 //!
 //! Each controller's loop runs on its own thread and hands every row, as it is produced, to
-//! the CSV writer ([`crate::csv::CsvStream`], formatting on a further thread through a bounded
+//! the CSV writer ([`crate::csv_stream::CsvStream`], formatting on further threads through a bounded
 //! channel), to the metrics ([`MetricsStream`]) and to the plot decimation
 //! ([`crate::plot_decimate::Decimator`]). Nothing holds the whole run: memory is a few chunks of
 //! rows, the metrics' lag histories and the decimated plot rows, whatever the duration. When a
@@ -14,7 +14,7 @@
 //! [`Written::failed`], and no temporary is left.
 
 use crate::atomic::{self, OutLock};
-use crate::csv::CsvStream;
+use crate::csv_stream::CsvStream;
 use crate::fmu_loop::{FmuLoop, StepResult};
 use crate::fmu_side::PreparedFmu;
 use crate::plot_decimate::Decimator;
@@ -197,7 +197,7 @@ struct Shared<'a> {
 /// piece; docs/performance.md) and five runs on two cores keep one each.
 pub fn csv_formatters(runs: usize) -> usize {
     let cores = std::thread::available_parallelism().map_or(1, usize::from);
-    (cores / runs.max(1)).clamp(1, crate::csv::MAX_FORMATTERS)
+    (cores / runs.max(1)).clamp(1, crate::csv_stream::MAX_FORMATTERS)
 }
 
 /// A CSV still being written when its run's loop has finished.
