@@ -1419,6 +1419,42 @@ mod tests {
     }
 
     #[test]
+    fn a_figure_drawn_over_another_is_the_one_drawn_on_a_fresh_bitmap() {
+        // The drawing threads reuse one bitmap from figure to figure without clearing it: a
+        // figure must paint every pixel.
+        let data = short_runs();
+        let runs: Vec<Run<'_>> = data
+            .iter()
+            .map(|(k, rows)| Run {
+                label: k.label(),
+                rows,
+            })
+            .collect();
+        assert!(ensure_font());
+        let draw = |buf: &mut [u8], fig: &Figure| {
+            let root = BitMapBackend::with_buffer(buf, (WIDTH, HEIGHT)).into_drawing_area();
+            draw_on(&root, fig).unwrap();
+            root.present().unwrap();
+        };
+        let figs = figures(&runs, [0.0, 1.0, 1.0]);
+        let mut reused = vec![0u8; (WIDTH * HEIGHT * 3) as usize];
+        // Leftovers unlike anything a figure draws.
+        for (i, b) in reused.iter_mut().enumerate() {
+            *b = (i * 37 % 251) as u8;
+        }
+        for fig in figs.iter().rev() {
+            draw(&mut reused, fig);
+            let mut fresh = vec![0u8; (WIDTH * HEIGHT * 3) as usize];
+            draw(&mut fresh, fig);
+            assert!(
+                reused == fresh,
+                "{}: pixels of the bitmap before show",
+                fig.file
+            );
+        }
+    }
+
+    #[test]
     fn edge_cases_draw() {
         let data = short_runs();
         // A single run, and the font "registered" again.
