@@ -135,14 +135,15 @@ pub fn header() -> String {
 /// Write `rows` as CSV to `w`.
 pub fn write_rows<W: Write>(mut w: W, rows: &[Sample]) -> io::Result<()> {
     w.write_all(header().as_bytes())?;
+    const ROWS: usize = 64;
     let mut f = RowFormatter::new();
-    let mut line = Vec::with_capacity(1 << 16);
-    for chunk in rows.chunks(64) {
-        line.clear();
+    let mut buf = vec![0u8; ROWS * MAX_ROW_BYTES + SLOT];
+    for chunk in rows.chunks(ROWS) {
+        let mut len = 0;
         for r in chunk {
-            f.push_row(&mut line, r);
+            len += f.format_row(&mut buf[len..], r);
         }
-        w.write_all(&line)?;
+        w.write_all(&buf[..len])?;
     }
     w.flush()
 }
