@@ -11,15 +11,20 @@
 use std::collections::{BTreeMap, BTreeSet, VecDeque};
 use std::path::{Path, PathBuf};
 
-/// The crates checked (source directories relative to the workspace root).
-const CRATES: &[&str] = &[
-    "ipc/src",
-    "ipcbench/src",
-    "src",
-    "plant/src",
-    "fmu/fmi2/src",
-    "fmu/models/src",
-    "controller/src",
+/// The crates checked (source directories relative to the workspace root), each with the
+/// fewest modules and dependencies the checker must find in it (so that a checker that stopped
+/// seeing a crate's modules fails instead of finding no cycle in nothing).
+const CRATES: &[(&str, usize, usize)] = &[
+    ("ipc/src", 30, 120),
+    ("ipcbench/src", 15, 50),
+    ("src", 30, 60),
+    ("plant/src", 12, 30),
+    ("fmu/fmi2/src", 20, 60),
+    ("fmu/models/src", 25, 50),
+    ("fmu/import/src", 8, 15),
+    ("fmu/cosim/src", 4, 4),
+    ("controller/src", 20, 40),
+    ("xtask/src", 6, 6),
 ];
 
 type Module = Vec<String>;
@@ -236,12 +241,13 @@ fn cycles(g: &BTreeMap<Module, BTreeSet<Module>>) -> Vec<String> {
 #[test]
 fn the_listed_crates_have_no_module_cycles() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    for src in CRATES {
+    for &(src, modules, dependencies) in CRATES {
         let g = graph(&root.join(src));
         let edges: usize = g.values().map(BTreeSet::len).sum();
         assert!(
-            g.len() > 10 && edges > 20,
-            "{src}: {} modules, {edges} edges",
+            g.len() >= modules && edges >= dependencies,
+            "{src}: {} modules, {edges} dependencies: fewer than the {modules} and \
+             {dependencies} expected",
             g.len()
         );
         let found = cycles(&g);
