@@ -1,14 +1,15 @@
 //! Imported FMUs as the nodes of `amsim run` (docs/fmu-import.md, "As a node"): amsim's own
 //! controller and plant FMUs in the nodes give CSVs byte-identical to the native run; the PD
 //! law exported by pythonfmu flies as the controller node (lockstep: byte-identical to
-//! `amsim simulate --controller-fmu`; realtime: completes or is reported); an FMU that aborts,
-//! returns fmi2Error or blocks in fmi2DoStep is reported by the orchestrator naming the FMU and
-//! the call, and the run leaves no shared memory of its domain, no scratch directory and no
+//! `amsim simulate --controller-fmu`; realtime: completes or is reported); a controller FMU
+//! that aborts, returns fmi2Error or blocks in fmi2DoStep, and a plant FMU that aborts, blocks
+//! or refuses a step, is reported by the orchestrator naming the FMU and the call, and the run
+//! leaves no shared memory of its domain, no scratch directory and no
 //! unpacked FMU behind.
 
 mod common;
 
-use common::fmus::{c_controller_fmu, fmu, pythonfmu_pd};
+use common::fmus::{c_controller_fmu, c_plant_fmu, fmu, pythonfmu_pd};
 use common::ipc::{domain_name, run_json, shm_files_of};
 use common::temp_dir;
 use std::path::{Path, PathBuf};
@@ -219,14 +220,22 @@ fn the_pythonfmu_pd_law_flies_as_the_controller_node() {
 /// Run the controller FMU `fmu_path` for 1 s lockstep: the run fails (exit 1), the
 /// orchestrator's error line contains every `wants`, and nothing is left behind.
 fn fails_naming(dir: &Path, tag: &str, fmu_path: &Path, wants: &[&str]) {
+    node_fails_naming(dir, tag, "controller", fmu_path, wants)
+}
+
+/// Run the FMU `fmu_path` as the `role` node (`controller` or `plant`) for 1 s lockstep: the
+/// run fails (exit 1), the orchestrator's error line about that node contains every `wants`,
+/// and nothing is left behind.
+fn node_fails_naming(dir: &Path, tag: &str, role: &str, fmu_path: &Path, wants: &[&str]) {
     let name = domain_name(tag);
     let _tmp = TmpOf(tmp_of(&name));
+    let flag = format!("--{role}-fmu");
     let o = run(
         dir,
         &name,
         "o",
         &[
-            "--controller-fmu",
+            &flag,
             fmu_path.to_str().unwrap(),
             "--set",
             "simulation.duration=1",
@@ -236,8 +245,8 @@ fn fails_naming(dir: &Path, tag: &str, fmu_path: &Path, wants: &[&str]) {
     assert_eq!(o.status.code(), Some(1), "{t}");
     let line = t
         .lines()
-        .find(|l| l.starts_with("error: node `controller`"))
-        .unwrap_or_else(|| panic!("no orchestrator error naming the controller node: {t}"));
+        .find(|l| l.starts_with(&format!("error: node `{role}`")))
+        .unwrap_or_else(|| panic!("no orchestrator error naming the {role} node: {t}"));
     for w in wants {
         assert!(line.contains(w), "missing `{w}` in `{line}`");
     }
@@ -280,6 +289,35 @@ fn an_fmu_that_blocks_in_the_controller_node_is_reported_when_stopped() {
         "fb",
         &f,
         &["stopped answering", "FMU `blocker` blocked in fmi2DoStep"],
+    );
+}
+
+#[test]
+fn a_plant_fmu_that_aborts_in_the_plant_node_is_reported_and_the_run_cleans_up() {
+    let dir = temp_dir("ipc-fmu", "plant-abort");
+    let f = c_plant_fmu(&dir, "plant_aborter", "abort();");
+    node_fails_naming(
+        &dir,
+        "pa",
+        "plant",
+        &f,
+        &["FMU `plant_aborter` crashed in fmi2DoStep (SIGABRT)"],
+    );
+}
+
+#[test]
+fn a_plant_fmu_that_blocks_in_the_plant_node_is_reported_when_stopped() {
+    let dir = temp_dir("ipc-fmu", "plant-block");
+    let f = c_plant_fmu(&dir, "plant_blocker", "for (;;) pause(); return 0;");
+    node_fails_naming(
+        &dir,
+        "pb",
+        "plant",
+        &f,
+        &[
+            "stopped answering",
+            "FMU `plant_blocker` blocked in fmi2DoStep",
+        ],
     );
 }
 

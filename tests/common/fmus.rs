@@ -103,6 +103,22 @@ pub fn rewrite_zip(
 /// no inputs, and `fmi2DoStep` with the C body `do_step` (e.g. `abort();` — as a Rust FMU does
 /// when a panic cannot unwind out of `extern "C"` — or `return 3;`, fmi2Error).
 pub fn c_controller_fmu(dir: &Path, name: &str, do_step: &str) -> PathBuf {
+    c_fmu(dir, name, &[], &["U1", "U2", "U3", "U4"], do_step)
+}
+
+/// A minimal FMI 2.0 CS plant FMU in C, `<dir>/<name>.fmu`: inputs U1 … U4, outputs the
+/// states `x … r` (all 1.0), and `fmi2DoStep` with the C body `do_step`.
+pub fn c_plant_fmu(dir: &Path, name: &str, do_step: &str) -> PathBuf {
+    let states = [
+        "x", "y", "z", "phi", "theta", "psi", "vx", "vy", "vz", "p", "q", "r",
+    ];
+    c_fmu(dir, name, &["U1", "U2", "U3", "U4"], &states, do_step)
+}
+
+/// A minimal FMI 2.0 CS FMU in C, `<dir>/<name>.fmu`, with Real `inputs` (start 0, ignored)
+/// and `outputs` (all 1.0), value references in that order, and `fmi2DoStep` with the C body
+/// `do_step`.
+fn c_fmu(dir: &Path, name: &str, inputs: &[&str], outputs: &[&str], do_step: &str) -> PathBuf {
     use std::io::Write;
     let c = format!(
         r#"
@@ -148,9 +164,15 @@ int fmi2DoStep(C c, double t, double h, int x) {{ {do_step} }}
   <CoSimulation modelIdentifier="{name}" canHandleVariableCommunicationStepSize="true"/>
   <ModelVariables>"#
     );
-    for (i, u) in ["U1", "U2", "U3", "U4"].iter().enumerate() {
+    for (i, u) in inputs.iter().enumerate() {
         xml += &format!(
-            "\n    <ScalarVariable name=\"{u}\" valueReference=\"{i}\" causality=\"output\"><Real/></ScalarVariable>"
+            "\n    <ScalarVariable name=\"{u}\" valueReference=\"{i}\" causality=\"input\" variability=\"continuous\"><Real start=\"0\"/></ScalarVariable>"
+        );
+    }
+    for (i, y) in outputs.iter().enumerate() {
+        let vr = inputs.len() + i;
+        xml += &format!(
+            "\n    <ScalarVariable name=\"{y}\" valueReference=\"{vr}\" causality=\"output\"><Real/></ScalarVariable>"
         );
     }
     xml += "\n  </ModelVariables>\n</fmiModelDescription>\n";
