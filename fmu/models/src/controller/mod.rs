@@ -50,24 +50,17 @@ use state::{ControllerState, RunState};
 impl ScenarioModel for Controller {
     const NAME: &'static str = "controller";
 
-    const INFO: ModelInfo = ModelInfo {
-        model_name: "amsim_controller",
-        model_identifier: "amsim_controller",
-        guid: GUID,
-        description: concat!(
+    const INFO: ModelInfo = crate::metadata::info(
+        "amsim_controller",
+        GUID,
+        concat!(
             "Aerial-manipulator controller: position and attitude ESOs with the ",
             amsim_controller::law_text!(paper_label),
             " law (or ",
             amsim_controller::law_text!(other_labels, ", "),
             "), sampled every simulation.h"
         ),
-        version: env!("CARGO_PKG_VERSION"),
-        author: env!("CARGO_PKG_AUTHORS"),
-        license: env!("CARGO_PKG_LICENSE"),
-        copyright: crate::metadata::COPYRIGHT,
-        default_experiment: (0.0, 50.0, 0.001),
-        units: crate::units::UNITS,
-    };
+    );
 
     type Inputs = Inputs;
     type Config = ControllerConfig;

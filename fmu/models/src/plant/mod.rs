@@ -43,18 +43,11 @@ use state::PlantState;
 impl ScenarioModel for Plant {
     const NAME: &'static str = "plant";
 
-    const INFO: ModelInfo = ModelInfo {
-        model_name: "amsim_plant",
-        model_identifier: "amsim_plant",
-        guid: GUID,
-        description: "Aerial manipulator plant: 6-DoF quadrotor with a fixed arm under the eq. (29) wind, fixed-step RK4",
-        version: env!("CARGO_PKG_VERSION"),
-        author: env!("CARGO_PKG_AUTHORS"),
-        license: env!("CARGO_PKG_LICENSE"),
-        copyright: crate::metadata::COPYRIGHT,
-        default_experiment: (0.0, 50.0, 0.001),
-        units: crate::units::UNITS,
-    };
+    const INFO: ModelInfo = crate::metadata::info(
+        "amsim_plant",
+        GUID,
+        "Aerial manipulator plant: 6-DoF quadrotor with a fixed arm under the eq. (29) wind, fixed-step RK4",
+    );
 
     type Inputs = Inputs;
     type Config = Scenario;
