@@ -217,30 +217,28 @@ fn the_pythonfmu_pd_law_flies_as_the_controller_node() {
     assert_clean(&dir, &name, "r");
 }
 
-/// Run the controller FMU `fmu_path` for 1 s lockstep: the run fails (exit 1), the
-/// orchestrator's error line contains every `wants`, and nothing is left behind.
-fn fails_naming(dir: &Path, tag: &str, fmu_path: &Path, wants: &[&str]) {
-    node_fails_naming(dir, tag, "controller", fmu_path, wants)
-}
-
-/// Run the FMU `fmu_path` as the `role` node (`controller` or `plant`) for 1 s lockstep: the
-/// run fails (exit 1), the orchestrator's error line about that node contains every `wants`,
-/// and nothing is left behind.
-fn node_fails_naming(dir: &Path, tag: &str, role: &str, fmu_path: &Path, wants: &[&str]) {
+/// Run the FMU `fmu_path` as the `role` node (`controller` or `plant`) for 1 s lockstep with
+/// the further arguments `extra`: the run fails (exit 1), the orchestrator's error line about
+/// that node contains every `wants`, and nothing is left behind.
+fn node_fails_naming(
+    dir: &Path,
+    tag: &str,
+    role: &str,
+    fmu_path: &Path,
+    extra: &[&str],
+    wants: &[&str],
+) {
     let name = domain_name(tag);
     let _tmp = TmpOf(tmp_of(&name));
     let flag = format!("--{role}-fmu");
-    let o = run(
-        dir,
-        &name,
-        "o",
-        &[
-            &flag,
-            fmu_path.to_str().unwrap(),
-            "--set",
-            "simulation.duration=1",
-        ],
-    );
+    let mut args = vec![
+        flag.as_str(),
+        fmu_path.to_str().unwrap(),
+        "--set",
+        "simulation.duration=1",
+    ];
+    args.extend(extra);
+    let o = run(dir, &name, "o", &args);
     let t = text(&o);
     assert_eq!(o.status.code(), Some(1), "{t}");
     let line = t
@@ -257,10 +255,12 @@ fn node_fails_naming(dir: &Path, tag: &str, role: &str, fmu_path: &Path, wants: 
 fn an_fmu_that_aborts_in_the_controller_node_is_reported_and_the_run_cleans_up() {
     let dir = temp_dir("ipc-fmu", "abort");
     let f = c_controller_fmu(&dir, "aborter", "abort();");
-    fails_naming(
+    node_fails_naming(
         &dir,
         "fa",
+        "controller",
         &f,
+        &[],
         &[
             "FMU `aborter` crashed in fmi2DoStep (SIGABRT)",
             "at sample 0",
@@ -272,10 +272,12 @@ fn an_fmu_that_aborts_in_the_controller_node_is_reported_and_the_run_cleans_up()
 fn an_fmu_that_returns_fmi2error_in_the_controller_node_is_reported() {
     let dir = temp_dir("ipc-fmu", "error");
     let f = c_controller_fmu(&dir, "failer", "return 3;");
-    fails_naming(
+    node_fails_naming(
         &dir,
         "fe",
+        "controller",
         &f,
+        &[],
         &["FMU `failer`: fmi2DoStep(t = 0", "returned fmi2Error"],
     );
 }
@@ -284,10 +286,12 @@ fn an_fmu_that_returns_fmi2error_in_the_controller_node_is_reported() {
 fn an_fmu_that_blocks_in_the_controller_node_is_reported_when_stopped() {
     let dir = temp_dir("ipc-fmu", "block");
     let f = c_controller_fmu(&dir, "blocker", "for (;;) pause(); return 0;");
-    fails_naming(
+    node_fails_naming(
         &dir,
         "fb",
+        "controller",
         &f,
+        &[],
         &["stopped answering", "FMU `blocker` blocked in fmi2DoStep"],
     );
 }
@@ -301,6 +305,7 @@ fn a_plant_fmu_that_aborts_in_the_plant_node_is_reported_and_the_run_cleans_up()
         "pa",
         "plant",
         &f,
+        &[],
         &["FMU `plant_aborter` crashed in fmi2DoStep (SIGABRT)"],
     );
 }
@@ -314,6 +319,7 @@ fn a_plant_fmu_that_blocks_in_the_plant_node_is_reported_when_stopped() {
         "pb",
         "plant",
         &f,
+        &[],
         &[
             "stopped answering",
             "FMU `plant_blocker` blocked in fmi2DoStep",
@@ -324,38 +330,19 @@ fn a_plant_fmu_that_blocks_in_the_plant_node_is_reported_when_stopped() {
 #[test]
 fn a_plant_fmu_that_refuses_a_step_in_the_plant_node_is_reported() {
     let dir = temp_dir("ipc-fmu", "refuse");
-    let name = domain_name("fr");
-    let _tmp = TmpOf(tmp_of(&name));
     // An absurd roll inertia: the plant FMU's state turns non-finite in the first step and it
     // refuses the step (fmi2Discard).
-    let plant = fmu("amsim_plant");
-    let o = run(
+    node_fails_naming(
         &dir,
-        &name,
-        "o",
-        &[
-            "--plant-fmu",
-            plant.to_str().unwrap(),
-            "--fmu-param",
-            "plant.ix=1e-300",
-            "--set",
-            "simulation.duration=1",
-        ],
-    );
-    let t = text(&o);
-    assert_eq!(o.status.code(), Some(1), "{t}");
-    let line = t
-        .lines()
-        .find(|l| l.starts_with("error: node `plant`"))
-        .unwrap_or_else(|| panic!("no orchestrator error naming the plant node: {t}"));
-    assert!(
-        line.contains("FMU `amsim_plant`: fmi2DoStep(t = 0, h = 0.001) returned fmi2Discard"),
-        "{line}"
+        "fr",
+        "plant",
+        &fmu("amsim_plant"),
+        &["--fmu-param", "plant.ix=1e-300"],
+        &["FMU `amsim_plant`: fmi2DoStep(t = 0, h = 0.001) returned fmi2Discard"],
     );
     // The row of the sample before the refused step is kept.
     let csv = std::fs::read_to_string(dir.join("o/cngftsm.csv")).unwrap();
     assert_eq!(csv.lines().count(), 2, "{csv}");
-    assert_clean(&dir, &name, "o");
 }
 
 #[test]
