@@ -81,12 +81,9 @@ fn format_ryu(rows: &[Sample], out: &mut Vec<u8>) {
 fn format_zmij(rows: &[Sample], out: &mut Vec<u8>) {
     const CHUNK: usize = 2048;
     let mut f = amsim::csv::RowFormatter::new();
-    let mut buf = vec![0u8; CHUNK * amsim::csv::MAX_ROW_BYTES + 32];
+    let mut buf = vec![0u8; amsim::csv::room_for(CHUNK)];
     for chunk in rows.chunks(CHUNK) {
-        let mut len = 0;
-        for r in chunk {
-            len += f.format_row(&mut buf[len..], r);
-        }
+        let len = f.format_rows(&mut buf, chunk);
         out.extend_from_slice(&buf[..len]);
     }
 }

@@ -26,7 +26,7 @@ pub const MAX_CELL_BYTES: usize = 25;
 /// Longest row [`RowFormatter::format_row`] writes, with its newline.
 pub const MAX_ROW_BYTES: usize = NUM_COLUMNS * MAX_CELL_BYTES;
 /// Room a cell takes while being copied: fixed-size copies, longer than any cell.
-pub(crate) const SLOT: usize = 32;
+const SLOT: usize = 32;
 
 /// Formats rows into a byte buffer.
 ///
@@ -87,18 +87,12 @@ impl RowFormatter {
         Self::default()
     }
 
-    /// Append one number in the CSV spelling.
-    #[inline]
-    pub fn push_f64(&mut self, out: &mut Vec<u8>, v: f64) {
-        out.extend_from_slice(spelling(&mut self.buf, v));
-    }
-
     /// Write `row` and its newline at the start of `dst`, which must hold at least
-    /// [`MAX_ROW_BYTES`] + 7 bytes (it panics otherwise); the bytes written. Bytes after them
-    /// may change.
+    /// [`room_for`]`(1)` bytes (it panics otherwise); the bytes written. Bytes after them may
+    /// change.
     #[inline]
     pub fn format_row(&mut self, dst: &mut [u8], row: &Sample) -> usize {
-        assert!(dst.len() >= MAX_ROW_BYTES + SLOT - MAX_CELL_BYTES);
+        assert!(dst.len() >= room_for(1));
         let mut pos = 0;
         for (i, v) in row.values().into_iter().enumerate() {
             let bits = v.to_bits();
@@ -117,14 +111,22 @@ impl RowFormatter {
         pos
     }
 
-    /// Append `row` and its newline.
+    /// Write `rows`, each with its newline, at the start of `dst`, which must hold at least
+    /// [`room_for`]`(rows.len())` bytes; the bytes written.
     #[inline]
-    pub fn push_row(&mut self, out: &mut Vec<u8>, row: &Sample) {
-        let at = out.len();
-        out.resize(at + MAX_ROW_BYTES + SLOT, 0);
-        let n = self.format_row(&mut out[at..], row);
-        out.truncate(at + n);
+    pub fn format_rows(&mut self, dst: &mut [u8], rows: &[Sample]) -> usize {
+        let mut len = 0;
+        for r in rows {
+            len += self.format_row(&mut dst[len..], r);
+        }
+        len
     }
+}
+
+/// Bytes a buffer needs for [`RowFormatter::format_rows`] of `rows` rows: the longest rows and
+/// the room the last cell's fixed-size copy takes beyond its end.
+pub const fn room_for(rows: usize) -> usize {
+    rows * MAX_ROW_BYTES + SLOT - MAX_CELL_BYTES
 }
 
 /// The header line with its newline.
@@ -137,12 +139,9 @@ pub fn write_rows<W: Write>(mut w: W, rows: &[Sample]) -> io::Result<()> {
     w.write_all(header().as_bytes())?;
     const ROWS: usize = 64;
     let mut f = RowFormatter::new();
-    let mut buf = vec![0u8; ROWS * MAX_ROW_BYTES + SLOT];
+    let mut buf = vec![0u8; room_for(ROWS)];
     for chunk in rows.chunks(ROWS) {
-        let mut len = 0;
-        for r in chunk {
-            len += f.format_row(&mut buf[len..], r);
-        }
+        let len = f.format_rows(&mut buf, chunk);
         w.write_all(&buf[..len])?;
     }
     w.flush()
@@ -225,9 +224,7 @@ mod tests {
     use super::*;
 
     fn spell(v: f64) -> String {
-        let mut out = Vec::new();
-        RowFormatter::new().push_f64(&mut out, v);
-        String::from_utf8(out).unwrap()
+        String::from_utf8(spelling(&mut zmij::Buffer::new(), v).to_vec()).unwrap()
     }
 
     #[test]

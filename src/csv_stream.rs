@@ -4,7 +4,7 @@
 //! every row is written.
 
 use crate::atomic::AtomicFile;
-use crate::csv::{header, RowFormatter, MAX_ROW_BYTES, SLOT};
+use crate::csv::{header, room_for, RowFormatter};
 use amsim_controller::sample::Sample;
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
@@ -87,11 +87,11 @@ impl<S: Sink> StreamEnd for Turns<S> {
 
     fn outcome(&self) -> io::Result<u64> {
         let mut st = self.lock();
-        // No formatter left to commit (none could start, or all ended before the close).
-        self.commit_if_closed(&mut st);
-        match st.error.take() {
-            Some(e) => Err(e),
-            None => Ok(st.written),
+        match (st.error.take(), &st.sink) {
+            (Some(e), _) => Err(e),
+            // The last formatter out commits a closed stream; a sink still here was not.
+            (None, Some(_)) => Err(io::Error::other("the CSV was not committed")),
+            (None, None) => Ok(st.written),
         }
     }
 }
@@ -276,7 +276,7 @@ fn write_chunks<S: Sink>(
     let head = header();
     // Room for the header and a full chunk of the longest rows; pages are touched only as
     // far as rows reach.
-    let mut bytes = vec![0u8; head.len() + CHUNK * MAX_ROW_BYTES + SLOT];
+    let mut bytes = vec![0u8; head.len() + room_for(CHUNK)];
     loop {
         // Taking chunks under one lock hands them out in order: the chunk before ours is
         // already being formatted, so our turn comes.
@@ -289,9 +289,7 @@ fn write_chunks<S: Sink>(
             bytes[..head.len()].copy_from_slice(head.as_bytes());
             len = head.len();
         }
-        for r in &chunk {
-            len += f.format_row(&mut bytes[len..], r);
-        }
+        len += f.format_rows(&mut bytes[len..], &chunk);
         // The loop may have finished and dropped its receiver: nothing to recycle.
         let _ = back_tx.send(chunk);
         let mut st = turns.lock();
