@@ -109,9 +109,7 @@ pub fn c_controller_fmu(dir: &Path, name: &str, do_step: &str) -> PathBuf {
 /// A minimal FMI 2.0 CS plant FMU in C, `<dir>/<name>.fmu`: inputs U1 … U4, outputs the
 /// states `x … r` (all 1.0), and `fmi2DoStep` with the C body `do_step`.
 pub fn c_plant_fmu(dir: &Path, name: &str, do_step: &str) -> PathBuf {
-    let states = [
-        "x", "y", "z", "phi", "theta", "psi", "vx", "vy", "vz", "p", "q", "r",
-    ];
+    let states = amsim_plant::STATE_NAMES;
     c_fmu(dir, name, &["U1", "U2", "U3", "U4"], &states, do_step)
 }
 
